@@ -1,0 +1,146 @@
+"""KKT residual, Jacobian and sensitivity of the minimum scaling problem (paper eqs. 8–13).
+
+For two strictly convex scaling functions F_A(z; θ_A), F_B(z; θ_B), problem (8) min α s.t. F_A ≤ α,
+F_B ≤ α has both constraints active (Lemma 2), so with λ = λ_A, λ_B = 1 − λ (eq. 10a) the KKT system is
+
+    r_1 = λ ∇F_A + (1 − λ) ∇F_B = 0          (10b)
+    r_2 = F_A − F_B = 0                       (10c, 10d with α = F_A = F_B)
+
+in the unknowns (z, λ). Its Jacobian is N = [[M, c], [cᵀ, 0]] of eq. 12 with M (13a) and c (13b). These
+functions are emitted to C and iterated by the hand-written driver ``csrc/min_scaling.c`` (early exit,
+line search, fallbacks); nothing is unrolled symbolically.
+
+Shape kinds: ``poly`` (θ = vertices (2, n_max), aux = edge mask (n_max)) and ``ell`` (θ = 5 ellipse
+parameters, aux unused). Pairs ``pp``, ``pe`` (A polygon, B ellipse) and ``ee``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import casadi as cs
+
+from codegen.config import CodegenConfig
+from codegen.ellipse import N_PARAMS as ELL_PARAMS
+from codegen.ellipse import ellipse_scaling
+from codegen.polygon import polygon_scaling
+
+
+@dataclass(frozen=True)
+class ShapeKind:
+    """Symbolic inputs and scaling function of one shape kind."""
+
+    tag: str
+    n_theta: int
+    n_aux: int
+    scaling: Callable[[cs.SX, cs.SX, cs.SX, cs.SX], cs.SX]  # (z, theta, aux, kappa) -> F
+
+
+def shape_kinds(cfg: CodegenConfig) -> dict[str, ShapeKind]:
+    n = cfg.n_max
+
+    def poly(z: cs.SX, th: cs.SX, aux: cs.SX, kappa: cs.SX) -> cs.SX:
+        return polygon_scaling(z, cs.reshape(th, 2, n), aux, kappa)
+
+    def ell(z: cs.SX, th: cs.SX, aux: cs.SX, kappa: cs.SX) -> cs.SX:
+        return ellipse_scaling(z, th)
+
+    return {
+        "p": ShapeKind("p", 2 * n, n, poly),
+        "e": ShapeKind("e", ELL_PARAMS, 1, ell),
+    }
+
+
+PAIRS = ("pp", "pe", "ee")
+
+
+def _inv_kkt(m: cs.SX, c: cs.SX) -> cs.SX:
+    """Inverse of N = [[M, c], [cᵀ, 0]] (eq. 12) by its adjugate.
+
+    Not by block elimination through M⁻¹: M is singular wherever both LSE functions mix only two terms with
+    parallel directions (their Hessians are then rank one), while N stays regular (det N = −cᵀ adj(M) c).
+    """
+    a, b, d = m[0, 0], 0.5 * (m[0, 1] + m[1, 0]), m[1, 1]
+    c1, c2 = c[0], c[1]
+    det = -a * c2 * c2 + 2 * b * c1 * c2 - d * c1 * c1
+    adj = cs.vertcat(
+        cs.horzcat(-c2 * c2, c1 * c2, b * c2 - c1 * d),
+        cs.horzcat(c1 * c2, -c1 * c1, b * c1 - a * c2),
+        cs.horzcat(b * c2 - c1 * d, b * c1 - a * c2, a * d - b * b),
+    )
+    return adj / det
+
+
+def pair_functions(cfg: CodegenConfig, pair: str) -> list[cs.Function]:
+    """Merit, KKT and sensitivity functions for one shape pair (A kind, B kind)."""
+    kinds = shape_kinds(cfg)
+    ka, kb = kinds[pair[0]], kinds[pair[1]]
+    z = cs.SX.sym("z", 2)
+    lam = cs.SX.sym("lam")
+    tha = cs.SX.sym("theta_a", ka.n_theta)
+    auxa = cs.SX.sym("aux_a", ka.n_aux)
+    thb = cs.SX.sym("theta_b", kb.n_theta)
+    auxb = cs.SX.sym("aux_b", kb.n_aux)
+    kappa = cs.SX.sym("kappa")
+    fa = ka.scaling(z, tha, auxa, kappa)
+    fb = kb.scaling(z, thb, auxb, kappa)
+    shape_in = [tha, auxa, thb, auxb, kappa]
+    shape_names = ["theta_a", "aux_a", "theta_b", "aux_b", "kappa"]
+
+    ga = cs.gradient(fa, z)
+    gb = cs.gradient(fb, z)
+    ha = cs.hessian(fa, z)[0]
+    hb = cs.hessian(fb, z)[0]
+    m = lam * ha + (1 - lam) * hb  # (13a)
+    c = ga - gb  # (13b)
+    r = cs.vertcat(lam * ga + (1 - lam) * gb, fa - fb)
+    jac = cs.vertcat(cs.horzcat(m, c), cs.horzcat(c.T, 0))
+
+    merit = cs.Function(
+        cfg.name(f"{pair}_merit"), [z, *shape_in], [fa, fb], ["z", *shape_names], ["f_a", "f_b"]
+    )
+    kkt = cs.Function(
+        cfg.name(f"{pair}_kkt"),
+        [z, lam, *shape_in],
+        [r, jac, fa, fb, ga, gb],
+        ["z", "lam", *shape_names],
+        ["r", "jac", "f_a", "f_b", "g_a", "g_b"],
+    )
+
+    # Sensitivity (eqs. 11–13): N [dz; dλ] = [Ω1; Ω2], N regular since c ≠ 0 (Lemma 2).
+    theta = cs.vertcat(tha, thb)
+    dfa = cs.jacobian(fa, theta)  # ∂F_A/∂θ, 1 × nθ
+    dfb = cs.jacobian(fb, theta)
+    omega1 = -(lam * cs.jacobian(ga, theta) + (1 - lam) * cs.jacobian(gb, theta))  # (13c)
+    omega2 = -dfa + dfb  # (13d)
+    sol = _inv_kkt(m, c) @ cs.vertcat(omega1, omega2)
+    dz = sol[:2, :]
+    dlam = sol[2, :]
+    dalpha = ga.T @ dz + dfa  # (11)
+    na = ka.n_theta
+    sens = cs.Function(
+        cfg.name(f"{pair}_sens"),
+        [z, lam, *shape_in],
+        [dalpha[:, :na].T, dalpha[:, na:].T, dz[:, :na], dz[:, na:], dlam[:, :na].T, dlam[:, na:].T],
+        ["z", "lam", *shape_names],
+        ["dalpha_dtheta_a", "dalpha_dtheta_b", "dz_dtheta_a", "dz_dtheta_b", "dlam_dtheta_a", "dlam_dtheta_b"],
+    )
+    # Envelope form: at the optimum dα*/dθ = ∂L/∂θ = λ ∂F_A/∂θ + (1 − λ) ∂F_B/∂θ (cheaper, no solve).
+    env = lam * dfa + (1 - lam) * dfb
+    envelope = cs.Function(
+        cfg.name(f"{pair}_envelope"),
+        [z, lam, *shape_in],
+        [env[:, :na].T, env[:, na:].T],
+        ["z", "lam", *shape_names],
+        ["dalpha_dtheta_a", "dalpha_dtheta_b"],
+    )
+    return [merit, kkt, sens, envelope]
+
+
+def functions(cfg: CodegenConfig) -> list[cs.Function]:
+    """All minimum-scaling functions emitted to C."""
+    out: list[cs.Function] = []
+    for pair in PAIRS:
+        out += pair_functions(cfg, pair)
+    return out

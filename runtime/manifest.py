@@ -1,0 +1,77 @@
+"""Reading and checking ``generated/manifest.json`` without CasADi.
+
+The manifest records a hash of the symbolic sources and options, the CasADi version, each source file's
+sha256, each generated file's sha256 and every function's signature. The checks here turn a mismatch into a
+:class:`GeneratedCodeStale` that names the command which fixes it.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+from typing import Any
+
+from runtime.errors import GeneratedCodeMissing, GeneratedCodeStale
+from runtime.paths import source_root
+
+MANIFEST = "manifest.json"
+SUPPORTED_VERSION = 1
+
+
+def sha256_file(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def read_manifest(gen_dir: Path) -> dict[str, Any]:
+    """Load the manifest, raising :class:`GeneratedCodeMissing` if there is none."""
+    path = gen_dir / MANIFEST
+    if not path.is_file():
+        raise GeneratedCodeMissing(
+            "no generated code: manifest.json not found; run `make generate` (then `make build`)",
+            path=str(path),
+        )
+    man = json.loads(path.read_text())
+    if man.get("manifest_version") != SUPPORTED_VERSION:
+        raise GeneratedCodeStale(
+            "manifest format differs from this runtime's; run `make generate && make build`",
+            found=man.get("manifest_version"),
+            expected=SUPPORTED_VERSION,
+        )
+    return man
+
+
+def check_generated_files(man: dict[str, Any], gen_dir: Path) -> None:
+    """Every generated file is present and unchanged since generation."""
+    for name, digest in man["files"].items():
+        p = gen_dir / name
+        if not p.is_file():
+            raise GeneratedCodeMissing(f"generated file {name} is missing; run `make generate`", path=str(p))
+        if sha256_file(p) != digest:
+            raise GeneratedCodeStale(
+                f"generated file {name} differs from the manifest (edited by hand?); run `make generate`",
+                path=str(p),
+            )
+
+
+def check_sources(man: dict[str, Any], root: Path | None = None) -> None:
+    """The symbolic sources, where present (a source checkout), still hash as at generation time."""
+    root = root or source_root()
+    if not (root / "codegen").is_dir():
+        return  # an install without the generator: nothing to compare against
+    listed = set(man["sources"])
+    on_disk = {
+        p.relative_to(root).as_posix()
+        for p in list((root / "codegen").glob("*.py")) + list((root / "codegen" / "csrc").glob("*.[ch]"))
+    }
+    changed = sorted(
+        rel for rel, digest in man["sources"].items()
+        if not (root / rel).is_file() or sha256_file(root / rel) != digest
+    )
+    added = sorted(on_disk - listed)
+    if changed or added:
+        raise GeneratedCodeStale(
+            "symbolic sources changed since the code was generated; run `make generate && make build`",
+            changed=changed,
+            added=added,
+        )

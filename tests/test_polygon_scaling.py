@@ -1,0 +1,144 @@
+"""The symbolic scaling function of eq. 23: stability, strict convexity (Theorem 2) and the δ offset."""
+
+from __future__ import annotations
+
+import casadi as cs
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from shapes import random_convex_polygon
+
+from codegen.polygon import lse_offset as sym_lse_offset
+from codegen.polygon import polygon_scaling, signed_area_and_centroid
+from runtime.min_scaling import lse_offset
+
+Z = cs.SX.sym("z", 2)
+
+
+def _scaling_fn(n: int, n_max: int | None = None) -> cs.Function:
+    n_max = n_max or n
+    v = cs.SX.sym("v", 2, n_max)
+    m = cs.SX.sym("m", n_max)
+    k = cs.SX.sym("k")
+    f = polygon_scaling(Z, v, m, k)
+    return cs.Function("F", [Z, v, m, k], [f, cs.hessian(f, Z)[0]])
+
+
+def _pad(v: np.ndarray, n_max: int) -> tuple[np.ndarray, np.ndarray]:
+    n = len(v)
+    vp = np.vstack([v, np.repeat(v[-1:], n_max - n, axis=0)])
+    mask = np.array([1.0 if (q < n - 1 or q == n_max - 1) else 0.0 for q in range(n_max)])
+    return vp.T, mask
+
+
+def test_padding_is_exact() -> None:
+    """A polygon padded to n_max with masked edges has the same F as the unpadded one."""
+    rng = np.random.default_rng(0)
+    f8, f5 = _scaling_fn(8), _scaling_fn(5)
+    for _ in range(50):
+        v = random_convex_polygon(rng, 5)
+        vp, m = _pad(v, 8)
+        z = rng.uniform(-3, 3, 2)
+        a = float(f8(z, vp, m, 20.0)[0])
+        b = float(f5(z, v.T, np.ones(5), 20.0)[0])
+        assert abs(a - b) <= 1e-13 * max(1, abs(b))
+
+
+def test_centroid_matches_eq16() -> None:
+    rng = np.random.default_rng(1)
+    v = cs.SX.sym("v", 2, 6)
+    area, c = signed_area_and_centroid(v)
+    f = cs.Function("c", [v], [area, c])
+    for _ in range(20):
+        p = random_convex_polygon(rng, 6) + rng.uniform(-100, 100, 2)
+        x, y = p[:, 0], p[:, 1]
+        x1, y1 = np.roll(x, -1), np.roll(y, -1)
+        cr = x * y1 - x1 * y
+        a = cr.sum() / 2
+        cx = ((x + x1) * cr).sum() / (6 * a)
+        cy = ((y + y1) * cr).sum() / (6 * a)
+        got_a, got_c = f(p.T)
+        assert abs(float(got_a) - a) <= 1e-9 * abs(a)
+        np.testing.assert_allclose(np.array(got_c).ravel(), [cx, cy], rtol=1e-10)
+
+
+def _pairwise_hessian_terms(v: np.ndarray, z: np.ndarray, kappa: float) -> np.ndarray:
+    """Rank-one terms u_ij with H = Σ u_ij u_ijᵀ (eqs. 24–29 in pairwise form).
+
+    H = κ/U² · Σ_{i<j} w_i w_j (a_i − a_j)(a_i − a_j)ᵀ with a_i = F_i/b_i, w_i = exp(κ a_i·(z − c)).
+    """
+    n = len(v)
+    x, y = v[:, 0], v[:, 1]
+    cr = x * np.roll(y, -1) - np.roll(x, -1) * y
+    area = cr.sum() / 2
+    c = np.array([((x + np.roll(x, -1)) * cr).sum(), ((y + np.roll(y, -1)) * cr).sum()]) / (6 * area)
+    vt = v - c
+    nxt = np.roll(vt, -1, axis=0)
+    f = np.column_stack([nxt[:, 1] - vt[:, 1], vt[:, 0] - nxt[:, 0]])
+    b = vt[:, 0] * nxt[:, 1] - nxt[:, 0] * vt[:, 1]
+    a = f / b[:, None]
+    s = a @ (z - c)
+    w = np.exp(kappa * (s - s.max()))
+    u = w.sum()
+    terms = [np.sqrt(kappa * w[i] * w[j]) / u * (a[i] - a[j]) for i in range(n) for j in range(i + 1, n)]
+    return np.array(terms)
+
+
+@settings(max_examples=100, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(3, 8), kappa=st.floats(1.0, 100.0))
+def test_theorem2_hessian_positive_definite(seed: int, n: int, kappa: float) -> None:
+    """The generated Hessian equals Σ u uᵀ, whose determinant Σ_{k<l} (u_k × u_l)² (Cauchy–Binet) is > 0.
+
+    Computing det this way keeps every term positive, so strict convexity is checked even where
+    λ_min/λ_max ~ exp(−κ·gap) is below double precision (near vertices, where two edges dominate).
+    """
+    rng = np.random.default_rng(seed)
+    v = random_convex_polygon(rng, n, float(rng.uniform(0.2, 5)))
+    f = _scaling_fn(8)
+    vp, m = _pad(v, 8)
+    c = v.mean(axis=0)
+    for _ in range(10):
+        # within 1.5× the polygon: farther out the weights' ratios (∝ exp(−κ·gap)) underflow when squared
+        z = c + rng.uniform(0, 1.5) * (v[rng.integers(n)] - c) + rng.uniform(-0.05, 0.05, 2) * np.ptp(v)
+        _, h = f(z, vp, m, kappa)
+        h = np.array(h)
+        u = _pairwise_hessian_terms(v, z, kappa)
+        h_pairs = u.T @ u
+        np.testing.assert_allclose(h, h_pairs, rtol=1e-8, atol=1e-10 * np.abs(h_pairs).max())
+        u = u / np.abs(u).max()
+        cross = u[:, None, 0] * u[None, :, 1] - u[:, None, 1] * u[None, :, 0]
+        det = 0.5 * np.sum(cross**2)
+        assert np.trace(h_pairs) > 0 and det > 0, (z, kappa)
+
+
+def test_stable_for_large_kappa_and_coordinates() -> None:
+    rng = np.random.default_rng(2)
+    f = _scaling_fn(8)
+    for kappa in (200.0, 500.0):
+        v = random_convex_polygon(rng, 6, 1.0) + 1e3
+        vp, m = _pad(v, 8)
+        for z in ([1e3, 1e3], [-1e3, 3e3], [0.0, 0.0]):
+            val, h = f(np.array(z), vp, m, kappa)
+            assert np.isfinite(float(val)) and np.all(np.isfinite(np.array(h)))
+
+
+def test_delta_containment_on_random_polygons() -> None:
+    """S ⊂ S_s* = {F ≤ 1 + δ} with δ = ln(N)/κ (eq. 22), and S_s = {F ≤ 1} ⊂ S (LSE ≥ max)."""
+    rng = np.random.default_rng(3)
+    f = _scaling_fn(8)
+    for _ in range(200):
+        n = int(rng.integers(3, 9))
+        v = random_convex_polygon(rng, n, float(rng.uniform(0.2, 5)))
+        kappa = float(rng.uniform(2, 100))
+        delta = lse_offset(n, kappa)
+        assert delta == sym_lse_offset(n, kappa)
+        vp, m = _pad(v, 8)
+        # points on the boundary of S: F ∈ [1, 1 + δ]
+        i = rng.integers(0, n, 20)
+        t = rng.uniform(0, 1, 20)[:, None]
+        pts = v[i] * (1 - t) + v[(i + 1) % n] * t
+        for p in pts:
+            val = float(f(p, vp, m, kappa)[0])
+            assert 1 - 1e-12 <= val <= 1 + delta + 1e-12
+        # the bound is tight at vertices for large κ within a factor: F(vertex) > 1 (LSE > max)
+        assert float(f(v[0], vp, m, kappa)[0]) > 1
