@@ -16,8 +16,8 @@ parameters, aux unused). Pairs ``pp``, ``pe`` (A polygon, B ellipse) and ``ee``.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import casadi as cs
 
@@ -124,7 +124,8 @@ def pair_functions(cfg: CodegenConfig, pair: str) -> list[cs.Function]:
         [z, lam, *shape_in],
         [dalpha[:, :na].T, dalpha[:, na:].T, dz[:, :na], dz[:, na:], dlam[:, :na].T, dlam[:, na:].T],
         ["z", "lam", *shape_names],
-        ["dalpha_dtheta_a", "dalpha_dtheta_b", "dz_dtheta_a", "dz_dtheta_b", "dlam_dtheta_a", "dlam_dtheta_b"],
+        ["dalpha_dtheta_a", "dalpha_dtheta_b", "dz_dtheta_a", "dz_dtheta_b",
+         "dlam_dtheta_a", "dlam_dtheta_b"],
     )
     # Envelope form: at the optimum dα*/dθ = ∂L/∂θ = λ ∂F_A/∂θ + (1 − λ) ∂F_B/∂θ (cheaper, no solve).
     env = lam * dfa + (1 - lam) * dfb

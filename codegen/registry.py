@@ -11,6 +11,7 @@ from codegen.config import CodegenConfig
 MODULES: tuple[str, ...] = (
     "codegen.min_scaling",
     "codegen.projection2d",
+    "codegen.projection3d",
 )
 
 

@@ -42,6 +42,7 @@ from numpy.typing import ArrayLike, NDArray
 from runtime.barrier import Alpha0Schedule, BodyGradient, CbfEvaluation
 from runtime.distance2d import DistanceResult, distance_rate, stacked_distance
 from runtime.errors import GeneratedCodeStale, GeometryError, NonFiniteInputError, ProjectionError
+from runtime.polygon import check_polygon
 from runtime.polygon2d import as_ccw, pad_vertices
 
 Array = NDArray[np.float64]
@@ -103,8 +104,8 @@ class DirectionalProjectionCbf2D:
             n_max = lib_n_max if n_max is None else n_max
         if n_max is None:
             raise GeometryError("n_max is required when a function is passed explicitly")
-        self.shape_a = as_ccw(shape_a, name="shape_a")
-        self.shape_b = as_ccw(shape_b, name="shape_b")
+        self.shape_a = as_ccw(check_polygon(shape_a, name="shape_a"), name="shape_a")
+        self.shape_b = as_ccw(check_polygon(shape_b, name="shape_b"), name="shape_b")
         self.alpha0 = alpha0
         self.v_floor = float(v_floor)
         self.smoothing = float(smoothing)

@@ -99,7 +99,7 @@ class GeneratedFunction:
         """
         if len(args) != len(self.inputs):
             raise TypeError(f"{self.name} takes {len(self.inputs)} inputs ({self.in_names}), got {len(args)}")
-        for k, (buf, a) in enumerate(zip(self.inputs, args)):
+        for k, (buf, a) in enumerate(zip(self.inputs, args, strict=True)):
             arr = np.asarray(a, dtype=float)
             if arr.size != buf.size:
                 raise ValueError(
@@ -110,7 +110,7 @@ class GeneratedFunction:
         if status != 0:
             raise RuntimeError(f"{self.name} returned status {status}")
         out = []
-        for buf, (nr, nc) in zip(self.outputs, self.out_shapes):
+        for buf, (nr, nc) in zip(self.outputs, self.out_shapes, strict=True):
             out.append(buf.copy() if nc == 1 else buf.reshape((nr, nc), order="F").copy())
         return tuple(out)
 
@@ -140,7 +140,9 @@ class Library:
         real_t = CASADI_REAL_TYPES[types["casadi_real"]]
         if self.driver("sizeof_casadi_int")() != C.sizeof(self.int_t) or \
                 self.driver("sizeof_casadi_real")() != C.sizeof(real_t):
-            raise GeneratedCodeStale("casadi_int/casadi_real sizes differ from the manifest; run `make build`")
+            raise GeneratedCodeStale(
+                "casadi_int/casadi_real sizes differ from the manifest; run `make build`"
+            )
         self._functions: dict[str, GeneratedFunction] = {}
 
     def _bind_drivers(self) -> None:

@@ -16,30 +16,15 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from runtime.errors import (
-    DegeneratePolygonError,
-    GeometryError,
-    InvalidParameterError,
-    NonConvexPolygonError,
-    NonFiniteInputError,
-    NotConvergedError,
-    TooManyVerticesError,
-)
+from runtime.errors import GeometryError, InvalidParameterError, NotConvergedError, TooManyVerticesError
 from runtime.library import Library, load_library
+from runtime.polygon import shape_error
 
 Array = NDArray[np.float64]
 
 STATUS_NAMES = {0: "converged", 1: "max_iter", 2: "line_search_failed", 3: "non_finite", 4: "workspace"}
 FLAG_WARM, FLAG_COLD_RESTART, FLAG_DUAL_FALLBACK, FLAG_BOUNDARY = 1, 2, 4, 8
 
-_SHAPE_ERRORS: dict[int, tuple[type[GeometryError], str]] = {
-    1: (DegeneratePolygonError, "fewer than 3 vertices"),
-    2: (TooManyVerticesError, "more vertices than the generated code supports (n_max)"),
-    3: (NonFiniteInputError, "NaN or inf in the shape"),
-    4: (DegeneratePolygonError, "duplicate or collinear vertices, or zero area"),
-    5: (NonConvexPolygonError, "vertices do not form a convex polygon (in either orientation)"),
-    6: (GeometryError, "ellipse matrix P is not symmetric positive definite"),
-}
 
 
 def lse_offset(n_edges: int, kappa: float) -> float:
@@ -124,8 +109,7 @@ def _raise_input(status: int, shapes: dict[str, int], kappa: float) -> None:
         raise InvalidParameterError("kappa must be positive and finite", kappa=kappa)
     which = "A" if status > -20 else "B"
     code = -status - (10 if which == "A" else 20)
-    cls, what = _SHAPE_ERRORS.get(code, (GeometryError, f"invalid shape (code {code})"))
-    raise cls(f"shape {which}: {what}", n_vertices=shapes.get(which))
+    raise shape_error(code, f"shape {which}", n_vertices=shapes.get(which))
 
 
 class MinScalingSolver:
@@ -165,8 +149,8 @@ class MinScalingSolver:
         self._ee = self.lib.driver("min_scaling_ee")
         self._kkt = self.lib.driver("min_scaling_pp_kkt_sensitivity")
         ptr = lambda a: a.ctypes.data  # noqa: E731
-        self._p = {k: ptr(getattr(self, k)) for k in ("va", "vb", "out", "_warm", "_ga", "_gb", "_dza", "_dzb",
-                                                      "_ea", "_eb")}
+        names = ("va", "vb", "out", "_warm", "_ga", "_gb", "_dza", "_dzb", "_ea", "_eb")
+        self._p = {k: ptr(getattr(self, k)) for k in names}
 
     def _load_polygon(self, dst: Array, v: ArrayLike, which: str) -> int:
         arr = v if isinstance(v, np.ndarray) else np.asarray(v, dtype=np.float64)
@@ -276,7 +260,8 @@ class MinScalingSolver:
         t = time.perf_counter() - t0
         if st < 0:
             _raise_input(st, {}, 1.0)
-        return self._result(st, t, self._ga.reshape(-1)[:5].copy(), self._gb.reshape(-1)[:5].copy(), None, None)
+        ga, gb = self._ga.reshape(-1)[:5].copy(), self._gb.reshape(-1)[:5].copy()
+        return self._result(st, t, ga, gb, None, None)
 
 
 _default: MinScalingSolver | None = None

@@ -22,6 +22,9 @@ DRIVERS: dict[str, tuple[type, list]] = {
     "check_polygon": (I, [P, I]),
     # int hull2d(pts, n, rel_tol, idx_out)
     "hull2d": (I, [P, I, D, P]),
+    # 3D pipeline (projection, hull, α*, chain rule) in one call on a dp3d_args struct (codegen/csrc/dp3d.h)
+    "dp3d_call": (I, [P]),
+    "dp3d_args_size": (I, []),
     "manifest_hash": (C.c_char_p, []),
     "sizeof_casadi_int": (I, []),
     "sizeof_casadi_real": (I, []),

@@ -17,7 +17,7 @@ from codegen.config import CodegenConfig
 from codegen.projection2d import segment_alpha
 from runtime.barrier import Alpha0Schedule, BodyRates, lie_derivatives
 from runtime.cbf2d import DirectionalProjectionCbf2D
-from runtime.errors import GeneratedCodeError, NonFiniteInputError, ProjectionError, TooManyVerticesError
+from runtime.errors import NonFiniteInputError, ProjectionError, TooManyVerticesError
 from runtime.polygon2d import rectangle, world_vertices
 
 N_MAX = 8
@@ -295,10 +295,8 @@ def test_clockwise_shapes_are_accepted() -> None:
 
 
 def _library_cbf(**kw) -> DirectionalProjectionCbf2D:
-    try:
-        return DirectionalProjectionCbf2D(BOX, TRI, SCHEDULE, **kw)
-    except GeneratedCodeError as exc:  # not generated/built yet, or stale: `make generate && make build`
-        pytest.skip(f"compiled library unavailable: {exc}")
+    # A missing or stale library fails here (GeneratedCodeError): `make test` builds it first.
+    return DirectionalProjectionCbf2D(BOX, TRI, SCHEDULE, **kw)
 
 
 def test_library_path_matches_casadi() -> None:

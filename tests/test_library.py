@@ -60,7 +60,7 @@ def test_generated_matches_casadi(lib, name: str) -> None:
         got = gen(*[_reshape(f, i, v) for i, v in enumerate(x)])
         via_ext = ext(*[_reshape(f, i, v) for i, v in enumerate(x)])
         via_ext = via_ext if isinstance(via_ext, (list, tuple)) else [via_ext]
-        for k, (r, g, e) in enumerate(zip(ref, got, via_ext)):
+        for k, (r, g, e) in enumerate(zip(ref, got, via_ext, strict=True)):
             r = np.array(r, dtype=float).reshape(g.shape, order="F") if g.ndim == 2 else np.array(r).ravel()
             e = np.array(e, dtype=float).reshape(r.shape)
             scale = max(1.0, float(np.max(np.abs(r[np.isfinite(r)]), initial=0.0)))

@@ -42,6 +42,8 @@ SCRIPT = textwrap.dedent(
 
 def test_runtime_runs_without_casadi() -> None:
     env = dict(os.environ, PYTHONPATH=str(REPO_ROOT))
-    proc = subprocess.run([sys.executable, "-c", SCRIPT], capture_output=True, text=True, env=env, cwd=REPO_ROOT)
+    proc = subprocess.run(
+        [sys.executable, "-c", SCRIPT], capture_output=True, text=True, env=env, cwd=REPO_ROOT
+    )
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "ALPHA" in proc.stdout

@@ -237,8 +237,7 @@ def test_alpha_above_one_means_disjoint() -> None:
 
 def _compile(tmp_path, f: cs.Function) -> cs.Function:
     cc = shutil.which("gcc") or shutil.which("cc")
-    if cc is None:
-        pytest.skip("no C compiler")
+    assert cc is not None, "a C compiler is required (the build step needs one too)"
     cg = cs.CodeGenerator("seg2d_parity.c", {"with_header": True, "casadi_int": CFG.casadi_int})
     cg.add(f)
     cg.generate(str(tmp_path) + "/")

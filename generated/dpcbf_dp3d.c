@@ -1,0 +1,128 @@
+/* 3D directional projection CBF pipeline; see dp3d.h, codegen/projection3d.py and runtime/cbf3d.py. */
+#include <math.h>
+#include <string.h>
+
+#include "dpcbf_config.h"
+#include "dpcbf_funcs.h"
+#include "dpcbf_dp3d.h"
+#include "dpcbf_hull2d.h"
+#include "dpcbf_min_scaling.h"
+
+#define KMAX DPCBF_K_MAX
+#define NMAX DPCBF_N_MAX
+
+#ifdef dpcbf_proj3d_SZ_ARG /* defined by the generated header when codegen.projection3d is registered */
+
+typedef struct {
+    double p2[2 * KMAX];     /* projected vertices, (k, 2) row-major */
+    double jac[2 * KMAX * 9]; /* column-major (2 KMAX, 9): d p2 / d (r, omega, v_rel) */
+    int hull[KMAX], nh;
+    double poly[2 * NMAX];   /* hull polygon, CCW, row-major */
+} Projected;
+
+/* One body through the generated projection, then its hull. Returns 0 or a DP3D code. */
+static int project(const double *q, int k, const double *r, const double *rot, const double *v_rel,
+                   double hull_tol, Projected *pr) {
+    double qbuf[3 * KMAX], rot_cm[9];
+    memset(qbuf, 0, sizeof qbuf); /* unused slots: any finite value; their rows are never read */
+    memcpy(qbuf, q, sizeof(double) * 3 * k);
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) rot_cm[3 * j + i] = rot[3 * i + j]; /* row-major -> column-major */
+    const casadi_real *arg[DPCBF_WORK_ARG + 1];
+    casadi_real *res[DPCBF_WORK_RES + 1];
+    casadi_int iw[DPCBF_WORK_IW + 1];
+    casadi_real w[DPCBF_WORK_W + 1];
+    arg[0] = qbuf; arg[1] = r; arg[2] = rot_cm; arg[3] = v_rel;
+    res[0] = pr->p2; res[1] = pr->jac;
+    dpcbf_proj3d(arg, res, iw, w, 0);
+    pr->nh = dpcbf_hull2d(pr->p2, k, hull_tol, pr->hull);
+    if (pr->nh == -2) return DPCBF_DP3D_NONFINITE;
+    if (pr->nh < 3) return DPCBF_DP3D_HULL_DEGENERATE;
+    if (pr->nh > NMAX) return DPCBF_DP3D_HULL_TOO_MANY;
+    for (int j = 0; j < pr->nh; ++j) {
+        pr->poly[2 * j] = pr->p2[2 * pr->hull[j]];
+        pr->poly[2 * j + 1] = pr->p2[2 * pr->hull[j] + 1];
+    }
+    return 0;
+}
+
+/* g[c] = sum over hull vertices j of dalpha/dp2_j . d p2_j / d state_c (chain rule, hull fixed). */
+static void chain(const Projected *pr, const double *gpoly, double g[9]) {
+    for (int c = 0; c < 9; ++c) {
+        const double *col = pr->jac + c * 2 * KMAX;
+        double s = 0;
+        for (int j = 0; j < pr->nh; ++j) {
+            int k = pr->hull[j];
+            s += gpoly[2 * j] * col[2 * k] + gpoly[2 * j + 1] * col[2 * k + 1];
+        }
+        g[c] = s;
+    }
+}
+
+static int dp3d_all_finite(const double *x, int n) {
+    for (int i = 0; i < n; ++i) if (!isfinite(x[i])) return 0;
+    return 1;
+}
+
+int dpcbf_dp3d_alpha(const double *qa, int ka, const double *ra, const double *rot_a,
+                       const double *qb, int kb, const double *rb, const double *rot_b,
+                       const double *v_rel, double kappa, const double *warm, int max_iter, double tol,
+                       double hull_tol, double *out, double *grad, int *hull_a, int *hull_b) {
+    casadi_int sz_arg, sz_res, sz_iw, sz_w;
+    dpcbf_proj3d_work(&sz_arg, &sz_res, &sz_iw, &sz_w);
+    if (sz_arg > DPCBF_WORK_ARG + 1 || sz_res > DPCBF_WORK_RES + 1 ||
+        sz_iw > DPCBF_WORK_IW + 1 || sz_w > DPCBF_WORK_W + 1)
+        return DPCBF_DP3D_WORKSPACE;
+    if (ka < 4 || ka > KMAX || kb < 4 || kb > KMAX) return DPCBF_DP3D_BAD_COUNT;
+    if (!dp3d_all_finite(ra, 3) || !dp3d_all_finite(rb, 3) || !dp3d_all_finite(rot_a, 9) || !dp3d_all_finite(rot_b, 9) || !dp3d_all_finite(v_rel, 3) ||
+        !dp3d_all_finite(qa, 3 * ka) || !dp3d_all_finite(qb, 3 * kb) || !(hypot(hypot(v_rel[0], v_rel[1]), v_rel[2]) > 0))
+        return DPCBF_DP3D_NONFINITE;
+    Projected pa, pb;
+    int code;
+    if ((code = project(qa, ka, ra, rot_a, v_rel, hull_tol, &pa))) return code;
+    if ((code = project(qb, kb, rb, rot_b, v_rel, hull_tol, &pb))) return code;
+    if (hull_a) memcpy(hull_a, pa.hull, sizeof(int) * pa.nh);
+    if (hull_b) memcpy(hull_b, pb.hull, sizeof(int) * pb.nh);
+    double ms[7], ga[2 * NMAX], gb[2 * NMAX];
+    int st = dpcbf_min_scaling_pp(pa.poly, pa.nh, pb.poly, pb.nh, kappa, warm, max_iter, tol, ms,
+                                    grad ? ga : NULL, grad ? gb : NULL, NULL, NULL);
+    memcpy(out, ms, sizeof ms);
+    out[7] = pa.nh;
+    out[8] = pb.nh;
+    if (st != 0 || !grad) return st;
+    double da[9], db[9];
+    chain(&pa, ga, da);
+    chain(&pb, gb, db);
+    for (int i = 0; i < 6; ++i) { /* position and orientation of each body */
+        grad[i] = da[i];
+        grad[9 + i] = db[i];
+    }
+    for (int i = 0; i < 3; ++i) { /* both projections depend on v_rel = v_B - v_A */
+        double dv = da[6 + i] + db[6 + i];
+        grad[6 + i] = -dv;
+        grad[15 + i] = dv;
+    }
+    return 0;
+}
+
+#else /* projection functions not generated: the entry point exists but reports it */
+
+int dpcbf_dp3d_alpha(const double *qa, int ka, const double *ra, const double *rot_a,
+                       const double *qb, int kb, const double *rb, const double *rot_b,
+                       const double *v_rel, double kappa, const double *warm, int max_iter, double tol,
+                       double hull_tol, double *out, double *grad, int *hull_a, int *hull_b) {
+    (void)qa; (void)ka; (void)ra; (void)rot_a; (void)qb; (void)kb; (void)rb; (void)rot_b; (void)v_rel;
+    (void)kappa; (void)warm; (void)max_iter; (void)tol; (void)hull_tol; (void)out; (void)grad;
+    (void)hull_a; (void)hull_b;
+    return DPCBF_DP3D_MISSING;
+}
+
+#endif
+
+int dpcbf_dp3d_call(const dpcbf_dp3d_args *a) {
+    const double *x = a->state;
+    return dpcbf_dp3d_alpha(a->qa, a->ka, x, x + 3, a->qb, a->kb, x + 12, x + 15, x + 24, a->kappa, a->warm,
+                              a->max_iter, a->tol, a->hull_tol, a->out, a->grad, a->hull_a, a->hull_b);
+}
+
+int dpcbf_dp3d_args_size(void) { return (int)sizeof(dpcbf_dp3d_args); }

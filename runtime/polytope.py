@@ -1,0 +1,193 @@
+"""Convex polyhedra for the 3D directional projection CBF (paper section V).
+
+A :class:`ConvexPolytope` is built from any finite point set: the constructor finds the convex hull itself
+(deterministically, without external libraries), keeps only its extreme points, and re-expresses them in a
+body frame whose origin is the solid centroid — the reference point r of eq. 33, whose velocity is the body
+velocity v. The body frame axes are those of the input.
+
+Hull method: every plane through three input points that has all points on one side (within a relative
+tolerance) supports the hull; distinct such planes whose on-plane points span a polygon (≥ 3 strict corners,
+found with :func:`runtime.hull.hull_indices`) are the facets. Coincident points are merged first. This is
+O(n⁴), but every decision is a plain tolerance test (deterministic, no incremental state) and it is fast
+for the small vertex sets a CBF uses (n ≤ :data:`MAX_INPUT_POINTS`; 8 points take < 1 ms, 64 about 1 s).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from itertools import combinations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from runtime.errors import DegeneratePolygonError, GeometryError, NonFiniteInputError, TooManyVerticesError
+from runtime.hull import hull_indices
+
+Array = NDArray[np.float64]
+
+#: Largest input point count accepted by the brute-force facet search.
+MAX_INPUT_POINTS = 64
+#: Relative tolerance of the facet search (distances against tol · bounding-box diagonal).
+REL_TOL = 1e-9
+
+
+@dataclass(frozen=True, eq=False)  # identity semantics: array fields make == ambiguous
+class ConvexPolytope:
+    """A convex polyhedron in its body frame (origin at the solid centroid).
+
+    Attributes
+    ----------
+    vertices : (K, 3) array
+        Extreme points in the body frame [m], in input order.
+    faces : tuple of int arrays
+        Vertex indices of each facet, counter-clockwise seen from outside.
+    normals : (F, 3) array
+        Outward unit facet normals (body frame).
+    offsets : (F,) array
+        Facet offsets [m]: the body is {x : normals @ x ≤ offsets}; all > 0 (centroid inside).
+    volume : float
+        Volume [m³].
+    origin_in_input : (3,) array
+        The centroid in the frame of the input points [m] (body frame = input frame shifted by this).
+    box_size : (3,) array or None
+        Full side lengths [m] if built by :meth:`box` (lets the GJK stage use an exact box primitive).
+    """
+
+    vertices: Array
+    faces: tuple[NDArray[np.intp], ...]
+    normals: Array
+    offsets: Array
+    volume: float
+    origin_in_input: Array
+    box_size: Array | None = None
+
+    @classmethod
+    def from_points(cls, points: ArrayLike) -> ConvexPolytope:
+        """Convex hull of a point set, recentred at its solid centroid.
+
+        Parameters
+        ----------
+        points : (n, 3) array-like
+            Points [m] in any frame; interior, repeated and non-extreme boundary points are allowed.
+
+        Raises
+        ------
+        NonFiniteInputError, TooManyVerticesError, DegeneratePolygonError
+            For NaN/inf, more than :data:`MAX_INPUT_POINTS` points, or points spanning no volume.
+        """
+        p = np.asarray(points, dtype=float)
+        if p.ndim != 2 or p.shape[1] != 3:
+            raise GeometryError("points must be an (n, 3) array", shape=p.shape)
+        if not np.all(np.isfinite(p)):
+            raise NonFiniteInputError("polytope points hold NaN or inf", n=p.shape[0])
+        if p.shape[0] > MAX_INPUT_POINTS:
+            raise TooManyVerticesError(
+                "too many points for the facet search; pass the polytope's vertices only",
+                n=p.shape[0], max=MAX_INPUT_POINTS,
+            )
+        keep, faces, normals, offsets = _facets(p)
+        verts = p[keep]
+        remap = {int(old): new for new, old in enumerate(keep)}
+        faces = tuple(np.array([remap[int(i)] for i in f], dtype=np.intp) for f in faces)
+        volume, centroid = _volume_centroid(verts, faces)
+        return cls(
+            vertices=verts - centroid,
+            faces=faces,
+            normals=normals,
+            offsets=offsets - normals @ centroid,
+            volume=volume,
+            origin_in_input=centroid,
+        )
+
+    @classmethod
+    def box(cls, lx: float, ly: float, lz: float) -> ConvexPolytope:
+        """Cuboid with full side lengths (lx, ly, lz) [m] along the body axes, centred at the origin."""
+        size = np.array([lx, ly, lz], dtype=float)
+        if not (np.all(np.isfinite(size)) and np.all(size > 0)):
+            raise GeometryError("box side lengths must be positive and finite", size=size.tolist())
+        corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * size / 2
+        poly = cls.from_points(corners)
+        return cls(poly.vertices, poly.faces, poly.normals, poly.offsets, poly.volume,
+                   poly.origin_in_input, box_size=size)
+
+    @property
+    def n_vertices(self) -> int:
+        return int(self.vertices.shape[0])
+
+    @property
+    def triangles(self) -> NDArray[np.intp]:
+        """(T, 3) fan triangulation of the facets, outward (counter-clockwise) orientation."""
+        tris = [(f[0], f[i], f[i + 1]) for f in self.faces for i in range(1, len(f) - 1)]
+        return np.array(tris, dtype=np.intp)
+
+    def world_vertices(self, position: ArrayLike, rotation: ArrayLike) -> Array:
+        """Vertices in W, p_k = r + R q_k [m], for pose (r, ᵂR_body)."""
+        return np.asarray(position, dtype=float) + self.vertices @ np.asarray(rotation, dtype=float).T
+
+    def contains(self, points_body: ArrayLike, tol: float = 0.0) -> NDArray[np.bool_]:
+        """Whether body-frame points lie in the polytope (within ``tol`` [m] of every facet)."""
+        q = np.atleast_2d(np.asarray(points_body, dtype=float))
+        return np.all(q @ self.normals.T <= self.offsets + tol, axis=1)
+
+
+def _facets(p: Array) -> tuple[NDArray[np.intp], list[NDArray[np.intp]], Array, Array]:
+    """Extreme point indices, facets (input indices, CCW from outside), normals and offsets of hull(p)."""
+    n = p.shape[0]
+    diag = float(np.linalg.norm(np.ptp(p, axis=0))) if n else 0.0
+    if n < 4 or diag == 0.0:
+        raise DegeneratePolygonError("need at least 4 points spanning a volume", n=n)
+    tol = REL_TOL * diag
+    # Merge coincident points first (keep the lowest index): facets must agree on which copy is a vertex.
+    first = [i for i in range(n) if not np.any(np.linalg.norm(p[:i] - p[i], axis=1) <= tol)]
+    if len(first) < n:
+        keep, faces, normals, offsets = _facets(p[first])
+        idx = np.array(first, dtype=np.intp)
+        return idx[keep], [idx[f] for f in faces], normals, offsets
+    tri = np.array(list(combinations(range(n), 3)), dtype=np.intp)
+    cr = np.cross(p[tri[:, 1]] - p[tri[:, 0]], p[tri[:, 2]] - p[tri[:, 0]])
+    norm = np.linalg.norm(cr, axis=1)
+    ok = norm > tol * diag
+    tri, cr, norm = tri[ok], cr[ok], norm[ok]
+    nrm = cr / norm[:, None]
+    dist = p @ nrm.T - np.sum(nrm * p[tri[:, 0]], axis=1)  # (n, T) signed distances to each plane
+    planes: list[tuple[Array, float]] = []
+    for t in range(nrm.shape[0]):
+        for sign in (1.0, -1.0):
+            if np.all(sign * dist[:, t] <= tol):
+                u = sign * nrm[t]
+                d = float(u @ p[tri[t, 0]])
+                if not any(u @ v > 1 - 1e-9 and abs(d - e) <= tol for v, e in planes):
+                    planes.append((u, d))
+    faces: list[NDArray[np.intp]] = []
+    normals: list[Array] = []
+    offsets: list[float] = []
+    for u, d in planes:
+        on = np.flatnonzero(np.abs(p @ u - d) <= tol)
+        e1 = np.cross(u, [1.0, 0.0, 0.0] if abs(u[0]) < 0.9 else [0.0, 1.0, 0.0])
+        e1 /= np.linalg.norm(e1)
+        e2 = np.cross(u, e1)  # (e1, e2, u) right-handed: CCW in (e1, e2) is CCW seen from outside
+        corners = hull_indices(p[on] @ np.stack([e1, e2], axis=1))
+        if corners.size >= 3:
+            faces.append(on[corners])
+            normals.append(u)
+            offsets.append(d)
+    if len(faces) < 4:
+        raise DegeneratePolygonError("points span no volume (all coplanar within tolerance)", n=n)
+    keep = np.unique(np.concatenate(faces))
+    return keep, faces, np.array(normals), np.array(offsets)
+
+
+def _volume_centroid(v: Array, faces: tuple[NDArray[np.intp], ...]) -> tuple[float, Array]:
+    """Volume and solid centroid by the divergence theorem over fan tetrahedra about the vertex mean."""
+    o = v.mean(axis=0)
+    vol = 0.0
+    mom = np.zeros(3)
+    for f in faces:
+        for i in range(1, len(f) - 1):
+            a, b, c = v[f[0]] - o, v[f[i]] - o, v[f[i + 1]] - o
+            dv = float(a @ np.cross(b, c)) / 6.0
+            vol += dv
+            mom += dv * (a + b + c) / 4.0
+    if not vol > 0:
+        raise DegeneratePolygonError("polytope has no volume", volume=vol)
+    return vol, o + mom / vol
