@@ -16,3 +16,13 @@ def ellipse_scaling(z: cs.SX, theta: cs.SX) -> cs.SX:
     dx = z[0] - theta[0]
     dy = z[1] - theta[1]
     return theta[2] * dx * dx + 2 * theta[3] * dx * dy + theta[4] * dy * dy
+
+
+def ellipse_scaling_derivatives(z: cs.SX, theta: cs.SX) -> tuple[cs.SX, cs.SX, cs.SX]:
+    """F, ∇F = 2P(z − c) and ∇²F = 2P."""
+    dx = z[0] - theta[0]
+    dy = z[1] - theta[1]
+    f = ellipse_scaling(z, theta)
+    g = cs.vertcat(2 * (theta[2] * dx + theta[3] * dy), 2 * (theta[3] * dx + theta[4] * dy))
+    h = 2 * cs.vertcat(cs.horzcat(theta[2], theta[3]), cs.horzcat(theta[3], theta[4]))
+    return f, g, h

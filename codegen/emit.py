@@ -26,10 +26,14 @@ def _sha256(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()
 
 
+# Modules of the package that never feed the emitted code (reference solvers for tests and benchmarks).
+NOT_EMITTED = ("codegen/reference.py",)
+
+
 def symbolic_sources() -> list[Path]:
     """Every file whose content decides the generated code (Python sources and C drivers)."""
     files = sorted(PACKAGE_DIR.glob("*.py")) + sorted(CSRC_DIR.glob("*.[ch]"))
-    return [f for f in files if f.is_file()]
+    return [f for f in files if f.is_file() and f.relative_to(REPO_ROOT).as_posix() not in NOT_EMITTED]
 
 
 def source_hashes() -> dict[str, str]:
@@ -141,6 +145,7 @@ def generate(out_dir: Path, cfg: CodegenConfig | None = None) -> dict:
             "library": f"lib{cfg.model}.so",
         },
         "sources": source_hashes(),
+        "sources_not_emitted": list(NOT_EMITTED),
         "files": files,
         "functions": {f.name(): _signature(f) for f in funcs},
     }

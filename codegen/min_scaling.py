@@ -23,18 +23,26 @@ import casadi as cs
 
 from codegen.config import CodegenConfig
 from codegen.ellipse import N_PARAMS as ELL_PARAMS
-from codegen.ellipse import ellipse_scaling
-from codegen.polygon import polygon_scaling
+from codegen.ellipse import ellipse_scaling, ellipse_scaling_derivatives
+from codegen.polygon import polygon_scaling, prepare_polygon, prepared_scaling_derivatives
 
 
 @dataclass(frozen=True)
 class ShapeKind:
-    """Symbolic inputs and scaling function of one shape kind."""
+    """Symbolic inputs and scaling function of one shape kind.
+
+    ``prepare`` maps (θ, aux) to the per-solve constants P used by the per-iteration functions (for a
+    polygon: its normalised half-planes, centroid and mask), so Newton iterations never recompute what
+    depends on the vertices only; ``scaling`` is F(z; θ) itself, used for the sensitivities.
+    """
 
     tag: str
     n_theta: int
     n_aux: int
+    n_prep: int
     scaling: Callable[[cs.SX, cs.SX, cs.SX, cs.SX], cs.SX]  # (z, theta, aux, kappa) -> F
+    prepare: Callable[[cs.SX, cs.SX], cs.SX]  # (theta, aux) -> P
+    prepared: Callable[[cs.SX, cs.SX, cs.SX], tuple[cs.SX, cs.SX, cs.SX]]  # (z, P, kappa) -> F, ∇F, ∇²F
 
 
 def shape_kinds(cfg: CodegenConfig) -> dict[str, ShapeKind]:
@@ -43,12 +51,21 @@ def shape_kinds(cfg: CodegenConfig) -> dict[str, ShapeKind]:
     def poly(z: cs.SX, th: cs.SX, aux: cs.SX, kappa: cs.SX) -> cs.SX:
         return polygon_scaling(z, cs.reshape(th, 2, n), aux, kappa)
 
+    def poly_prep(th: cs.SX, aux: cs.SX) -> cs.SX:
+        a, c = prepare_polygon(cs.reshape(th, 2, n), aux)
+        return cs.vertcat(a[:, 0], a[:, 1], c, aux)
+
+    def poly_prepared(z: cs.SX, p: cs.SX, kappa: cs.SX) -> tuple[cs.SX, cs.SX, cs.SX]:
+        a = cs.horzcat(p[:n], p[n:2 * n])
+        return prepared_scaling_derivatives(z, a, p[2 * n:2 * n + 2], p[2 * n + 2:], kappa)
+
     def ell(z: cs.SX, th: cs.SX, aux: cs.SX, kappa: cs.SX) -> cs.SX:
         return ellipse_scaling(z, th)
 
     return {
-        "p": ShapeKind("p", 2 * n, n, poly),
-        "e": ShapeKind("e", ELL_PARAMS, 1, ell),
+        "p": ShapeKind("p", 2 * n, n, 3 * n + 2, poly, poly_prep, poly_prepared),
+        "e": ShapeKind("e", ELL_PARAMS, 1, ELL_PARAMS, ell, lambda th, aux: th,
+                       lambda z, p, kappa: ellipse_scaling_derivatives(z, p)),
     }
 
 
@@ -90,23 +107,31 @@ def pair_functions(cfg: CodegenConfig, pair: str) -> list[cs.Function]:
 
     ga = cs.gradient(fa, z)
     gb = cs.gradient(fb, z)
+
+    # Per-iteration functions take the prepared constants P_A, P_B (one `prep` call per solve).
+    pa = cs.SX.sym("prep_a", ka.n_prep)
+    pb = cs.SX.sym("prep_b", kb.n_prep)
+    fpa, gpa, hpa = ka.prepared(z, pa, kappa)
+    fpb, gpb, hpb = kb.prepared(z, pb, kappa)
+    m_p = lam * hpa + (1 - lam) * hpb  # (13a)
+    c_p = gpa - gpb  # (13b)
+    r = cs.vertcat(lam * gpa + (1 - lam) * gpb, fpa - fpb)
+    jac = cs.vertcat(cs.horzcat(m_p, c_p), cs.horzcat(c_p.T, 0))
+    prep_in, prep_names = [pa, pb, kappa], ["prep_a", "prep_b", "kappa"]
+    merit = cs.Function(
+        cfg.name(f"{pair}_merit"), [z, *prep_in], [fpa, fpb], ["z", *prep_names], ["f_a", "f_b"]
+    )
+    kkt = cs.Function(
+        cfg.name(f"{pair}_kkt"),
+        [z, lam, *prep_in],
+        [r, jac, fpa, fpb, gpa, gpb],
+        ["z", "lam", *prep_names],
+        ["r", "jac", "f_a", "f_b", "g_a", "g_b"],
+    )
     ha = cs.hessian(fa, z)[0]
     hb = cs.hessian(fb, z)[0]
     m = lam * ha + (1 - lam) * hb  # (13a)
     c = ga - gb  # (13b)
-    r = cs.vertcat(lam * ga + (1 - lam) * gb, fa - fb)
-    jac = cs.vertcat(cs.horzcat(m, c), cs.horzcat(c.T, 0))
-
-    merit = cs.Function(
-        cfg.name(f"{pair}_merit"), [z, *shape_in], [fa, fb], ["z", *shape_names], ["f_a", "f_b"]
-    )
-    kkt = cs.Function(
-        cfg.name(f"{pair}_kkt"),
-        [z, lam, *shape_in],
-        [r, jac, fa, fb, ga, gb],
-        ["z", "lam", *shape_names],
-        ["r", "jac", "f_a", "f_b", "g_a", "g_b"],
-    )
 
     # Sensitivity (eqs. 11–13): N [dz; dλ] = [Ω1; Ω2], N regular since c ≠ 0 (Lemma 2).
     theta = cs.vertcat(tha, thb)
@@ -127,21 +152,51 @@ def pair_functions(cfg: CodegenConfig, pair: str) -> list[cs.Function]:
         ["dalpha_dtheta_a", "dalpha_dtheta_b", "dz_dtheta_a", "dz_dtheta_b",
          "dlam_dtheta_a", "dlam_dtheta_b"],
     )
-    # Envelope form: at the optimum dα*/dθ = ∂L/∂θ = λ ∂F_A/∂θ + (1 − λ) ∂F_B/∂θ (cheaper, no solve).
-    env = lam * dfa + (1 - lam) * dfb
+    # Envelope form: at the optimum dα*/dθ = ∂L/∂θ = λ ∂F_A/∂θ + (1 − λ) ∂F_B/∂θ (cheaper, no solve),
+    # as a vector–Jacobian product through the shape's preparation: (∂P/∂θ)ᵀ (λ ∂F/∂P).
+    env_a = _envelope_term(ka, z, tha, auxa, kappa, lam)
+    env_b = _envelope_term(kb, z, thb, auxb, kappa, 1 - lam)
     envelope = cs.Function(
         cfg.name(f"{pair}_envelope"),
         [z, lam, *shape_in],
-        [env[:, :na].T, env[:, na:].T],
+        [env_a, env_b],
         ["z", "lam", *shape_names],
         ["dalpha_dtheta_a", "dalpha_dtheta_b"],
     )
     return [merit, kkt, sens, envelope]
 
 
+def _envelope_term(kind: ShapeKind, z: cs.SX, th: cs.SX, aux: cs.SX, kappa: cs.SX, weight: cs.SX) -> cs.SX:
+    """weight · ∂F/∂θ for one shape, as (∂P/∂θ)ᵀ (weight · ∂F/∂P) by reverse mode through ``prepare``."""
+    prep = kind.prepare(th, aux)
+    if kind.tag != "p":
+        return weight * cs.gradient(kind.scaling(z, th, aux, kappa), th)
+    # Polygon: ∂F/∂a_i = p_i (z − c), ∂F/∂c = −∇F, with softmax weights p_i (eq. 24); mask is constant.
+    n = kind.n_aux
+    a = cs.horzcat(prep[:n], prep[n:2 * n])
+    c = prep[2 * n:2 * n + 2]
+    _, g, _ = kind.prepared(z, prep, kappa)
+    s = [aux[i] * (a[i, 0] * (z[0] - c[0]) + a[i, 1] * (z[1] - c[1])) for i in range(n)]
+    s = [s[i] + (1 - aux[i]) * -1.0e3 for i in range(n)]
+    m = cs.mmax(cs.vertcat(*s))
+    e = [aux[i] * cs.exp(kappa * (s[i] - m)) for i in range(n)]
+    total = sum(e[1:], e[0])
+    pw = cs.vertcat(*e) / total
+    df_dp = cs.vertcat(pw * (z[0] - c[0]), pw * (z[1] - c[1]), -g, cs.DM.zeros(n))
+    return cs.jtimes(prep, th, weight * df_dp, True)
+
+
+def prep_function(cfg: CodegenConfig) -> cs.Function:
+    """``<model>_poly_prep(theta, mask) -> P``: a polygon's per-solve constants (half-planes, centroid)."""
+    kind = shape_kinds(cfg)["p"]
+    th = cs.SX.sym("theta", kind.n_theta)
+    aux = cs.SX.sym("mask", kind.n_aux)
+    return cs.Function(cfg.name("poly_prep"), [th, aux], [kind.prepare(th, aux)], ["theta", "mask"], ["prep"])
+
+
 def functions(cfg: CodegenConfig) -> list[cs.Function]:
     """All minimum-scaling functions emitted to C."""
-    out: list[cs.Function] = []
+    out: list[cs.Function] = [prep_function(cfg)]
     for pair in PAIRS:
         out += pair_functions(cfg, pair)
     return out

@@ -73,25 +73,79 @@ def halfplanes_about(v: cs.SX, c: cs.SX) -> tuple[cs.SX, cs.SX]:
     return cs.vertcat(*rows_f), cs.vertcat(*rows_b)
 
 
-def normalised_edges(z: cs.SX, v: cs.SX, mask: cs.SX) -> cs.SX:
-    """s_i = F_i (z − c) / b_i for every edge (the terms of eq. 19), masked edges set far below the max."""
+def prepare_polygon(v: cs.SX, mask: cs.SX) -> tuple[cs.SX, cs.SX]:
+    """Normalised half-planes a_i = F_i / b_i (eqs. 14, 17) and the centroid c (eq. 16).
+
+    Everything that depends on the vertices only, so the solver computes it once per solve and not at every
+    Newton iteration. Masked (padding) edges get a_i = 0.
+
+    Returns
+    -------
+    a : SX (n, 2) [1/m]
+    c : SX (2, 1) [m]
+    """
     _, c = signed_area_and_centroid(v)
     f, b = halfplanes_about(v, c)
     n = v.shape[1]
-    s = []
+    rows = []
     for i in range(n):
         b_safe = b[i] + (1 - mask[i])  # degenerate edges have b_i = 0; masked anyway
-        s_raw = (f[i, 0] * (z[0] - c[0]) + f[i, 1] * (z[1] - c[1])) / b_safe
-        s.append(mask[i] * s_raw + (1 - mask[i]) * _MASKED_VALUE)
-    return cs.vertcat(*s)
+        rows.append(mask[i] * f[i, :] / b_safe)
+    return cs.vertcat(*rows), c
+
+
+def prepared_scaling(z: cs.SX, a: cs.SX, c: cs.SX, mask: cs.SX, kappa: cs.SX) -> cs.SX:
+    """LogSumExp scaling function (eq. 23) from prepared half-planes, in the overflow-free form.
+
+    F(z) = m + (1/κ) ln Σ_i mask_i exp(κ (s_i − m)), s_i = a_i·(z − c), m = max_i s_i (masked edges are set
+    far below the max, which is ≥ 0 for a bounded polygon containing c).
+    """
+    n = a.shape[0]
+    s = []
+    for i in range(n):
+        s_i = a[i, 0] * (z[0] - c[0]) + a[i, 1] * (z[1] - c[1])
+        s.append(mask[i] * s_i + (1 - mask[i]) * _MASKED_VALUE)
+    s = cs.vertcat(*s)
+    m = cs.mmax(s)
+    total = 0
+    for i in range(n):
+        total += mask[i] * cs.exp(kappa * (s[i] - m))
+    return m + cs.log(total) / kappa
+
+
+def prepared_scaling_derivatives(
+    z: cs.SX, a: cs.SX, c: cs.SX, mask: cs.SX, kappa: cs.SX
+) -> tuple[cs.SX, cs.SX, cs.SX]:
+    """F, ∇F and ∇²F of eq. 23 written out (eq. 24), cheaper than AD for the per-iteration KKT terms.
+
+    With softmax weights p_i = mask_i e^{κ(s_i − m)} / Σ_j mask_j e^{κ(s_j − m)}: ∇F = Σ p_i a_i and
+    ∇²F = κ (Σ p_i a_i a_iᵀ − ∇F ∇Fᵀ), positive definite by Theorem 2.
+    """
+    n = a.shape[0]
+    s = []
+    for i in range(n):
+        s_i = a[i, 0] * (z[0] - c[0]) + a[i, 1] * (z[1] - c[1])
+        s.append(mask[i] * s_i + (1 - mask[i]) * _MASKED_VALUE)
+    s = cs.vertcat(*s)
+    m = cs.mmax(s)
+    e = [mask[i] * cs.exp(kappa * (s[i] - m)) for i in range(n)]
+    total = sum(e[1:], e[0])
+    f = m + cs.log(total) / kappa
+    p = [ei / total for ei in e]
+    gx = sum((p[i] * a[i, 0] for i in range(1, n)), p[0] * a[0, 0])
+    gy = sum((p[i] * a[i, 1] for i in range(1, n)), p[0] * a[0, 1])
+    hxx = sum((p[i] * a[i, 0] * a[i, 0] for i in range(1, n)), p[0] * a[0, 0] * a[0, 0]) - gx * gx
+    hxy = sum((p[i] * a[i, 0] * a[i, 1] for i in range(1, n)), p[0] * a[0, 0] * a[0, 1]) - gx * gy
+    hyy = sum((p[i] * a[i, 1] * a[i, 1] for i in range(1, n)), p[0] * a[0, 1] * a[0, 1]) - gy * gy
+    h = kappa * cs.vertcat(cs.horzcat(hxx, hxy), cs.horzcat(hxy, hyy))
+    return f, cs.vertcat(gx, gy), h
 
 
 def polygon_scaling(z: cs.SX, v: cs.SX, mask: cs.SX, kappa: cs.SX) -> cs.SX:
-    """LogSumExp scaling function F_Ss(z) of eq. 23, in the overflow-free form.
+    """LogSumExp scaling function F_Ss(z) of eq. 23 about the centroid.
 
-    F(z) = m + (1/κ) ln Σ_i mask_i exp(κ (s_i − m)), m = max_i s_i. Every exponent is ≤ 0, so κ of several
-    hundred and coordinates of 1e3 never overflow. Strictly convex in z (Theorem 2) for N ≥ 3 edges that are
-    not all parallel.
+    Every exponent is ≤ 0, so κ of several hundred and coordinates of 1e3 never overflow. Strictly convex
+    in z (Theorem 2) for N ≥ 3 edges that are not all parallel.
 
     Parameters
     ----------
@@ -100,12 +154,8 @@ def polygon_scaling(z: cs.SX, v: cs.SX, mask: cs.SX, kappa: cs.SX) -> cs.SX:
     mask : SX (n_max, 1), 1 for real edges, 0 for padding
     kappa : SX scalar, sharpness κ > 0 (dimensionless)
     """
-    s = normalised_edges(z, v, mask)
-    m = cs.mmax(s)
-    total = 0
-    for i in range(s.shape[0]):
-        total += mask[i] * cs.exp(kappa * (s[i] - m))
-    return m + cs.log(total) / kappa
+    a, c = prepare_polygon(v, mask)
+    return prepared_scaling(z, a, c, mask, kappa)
 
 
 def lse_offset(n_edges: int, kappa: float) -> float:

@@ -32,6 +32,14 @@ def _ccw(v: np.ndarray) -> np.ndarray:
     return v if area2 > 0 else v[::-1].copy()
 
 
+def _centroid(v: np.ndarray) -> np.ndarray:
+    """Area centroid (eq. 16) of a CCW polygon."""
+    x, y = v[:, 0] - v[0, 0], v[:, 1] - v[0, 1]
+    x1, y1 = np.roll(x, -1), np.roll(y, -1)
+    cr = x * y1 - x1 * y
+    return np.array([((x + x1) * cr).sum(), ((y + y1) * cr).sum()]) / (3 * cr.sum()) + v[0]
+
+
 @lru_cache(maxsize=128)
 def _ipopt_solver(na: int, nb: int, hessian: str = "exact") -> cs.Function:
     x = cs.SX.sym("x", 3)  # (z_x, z_y, alpha)
@@ -71,13 +79,16 @@ def ipopt_min_scaling(va: np.ndarray, vb: np.ndarray, kappa: float) -> Reference
     na, nb = len(va), len(vb)
     p = np.concatenate([va.ravel(), vb.ravel(), [kappa]])
     z0 = 0.5 * (va.mean(axis=0) + vb.mean(axis=0))
-    allpts = np.vstack([va, vb])
-    lo, hi = allpts.min(axis=0), allpts.max(axis=0)
-    span = float(np.max(hi - lo))
-    # Box on z around both shapes, α ≥ 0: without it IPOPT wanders on far-apart pairs.
-    lbx = [lo[0] - 0.5 * span, lo[1] - 0.5 * span, 0.0]
-    ubx = [hi[0] + 0.5 * span, hi[1] + 0.5 * span, np.inf]
-    a0 = float(np.max(np.array(_merit(na, nb)(z0, p)).ravel())) + 1.0  # feasible start
+    a0 = float(np.max(np.array(_merit(na, nb)(z0, p)).ravel()))  # an upper bound on α*
+    # Box on z, α ≥ 0 (without it IPOPT wanders on far-apart pairs). It cannot cut off the optimum:
+    # F_A(z) ≤ α implies max_i s_i ≤ α, i.e. z in the polygon scaled by α about c_A, so
+    # |z − c_A|∞ ≤ α*·R_A ≤ a0·R_A with R_A the largest vertex distance from the centroid.
+    ca = _centroid(va)
+    r_a = float(np.max(np.linalg.norm(va - ca, axis=1)))
+    half = 1.05 * a0 * r_a + 1e-9
+    lbx = [ca[0] - half, ca[1] - half, 0.0]
+    ubx = [ca[0] + half, ca[1] + half, np.inf]
+    a0 += 1.0  # strictly feasible start
     for hessian in ("exact", "limited-memory"):
         solver = _ipopt_solver(na, nb, hessian)
         sol = solver(x0=[z0[0], z0[1], a0], p=p, lbx=lbx, ubx=ubx, lbg=-np.inf, ubg=0.0)

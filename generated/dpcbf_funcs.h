@@ -17,6 +17,24 @@ extern "C" {
 #define casadi_int long long int
 #endif
 
+int dpcbf_poly_prep(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int dpcbf_poly_prep_checkout(void);
+void dpcbf_poly_prep_release(int mem);
+void dpcbf_poly_prep_incref(void);
+void dpcbf_poly_prep_decref(void);
+casadi_int dpcbf_poly_prep_n_in(void);
+casadi_int dpcbf_poly_prep_n_out(void);
+casadi_real dpcbf_poly_prep_default_in(casadi_int i);
+const char* dpcbf_poly_prep_name_in(casadi_int i);
+const char* dpcbf_poly_prep_name_out(casadi_int i);
+const casadi_int* dpcbf_poly_prep_sparsity_in(casadi_int i);
+const casadi_int* dpcbf_poly_prep_sparsity_out(casadi_int i);
+int dpcbf_poly_prep_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int dpcbf_poly_prep_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define dpcbf_poly_prep_SZ_ARG 2
+#define dpcbf_poly_prep_SZ_RES 1
+#define dpcbf_poly_prep_SZ_IW 0
+#define dpcbf_poly_prep_SZ_W 0
 int dpcbf_pp_merit(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int dpcbf_pp_merit_checkout(void);
 void dpcbf_pp_merit_release(int mem);
@@ -31,7 +49,7 @@ const casadi_int* dpcbf_pp_merit_sparsity_in(casadi_int i);
 const casadi_int* dpcbf_pp_merit_sparsity_out(casadi_int i);
 int dpcbf_pp_merit_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int dpcbf_pp_merit_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define dpcbf_pp_merit_SZ_ARG 6
+#define dpcbf_pp_merit_SZ_ARG 4
 #define dpcbf_pp_merit_SZ_RES 2
 #define dpcbf_pp_merit_SZ_IW 0
 #define dpcbf_pp_merit_SZ_W 0
@@ -49,7 +67,7 @@ const casadi_int* dpcbf_pp_kkt_sparsity_in(casadi_int i);
 const casadi_int* dpcbf_pp_kkt_sparsity_out(casadi_int i);
 int dpcbf_pp_kkt_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int dpcbf_pp_kkt_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define dpcbf_pp_kkt_SZ_ARG 7
+#define dpcbf_pp_kkt_SZ_ARG 5
 #define dpcbf_pp_kkt_SZ_RES 6
 #define dpcbf_pp_kkt_SZ_IW 0
 #define dpcbf_pp_kkt_SZ_W 0
@@ -103,7 +121,7 @@ const casadi_int* dpcbf_pe_merit_sparsity_in(casadi_int i);
 const casadi_int* dpcbf_pe_merit_sparsity_out(casadi_int i);
 int dpcbf_pe_merit_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int dpcbf_pe_merit_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define dpcbf_pe_merit_SZ_ARG 6
+#define dpcbf_pe_merit_SZ_ARG 4
 #define dpcbf_pe_merit_SZ_RES 2
 #define dpcbf_pe_merit_SZ_IW 0
 #define dpcbf_pe_merit_SZ_W 0
@@ -121,7 +139,7 @@ const casadi_int* dpcbf_pe_kkt_sparsity_in(casadi_int i);
 const casadi_int* dpcbf_pe_kkt_sparsity_out(casadi_int i);
 int dpcbf_pe_kkt_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int dpcbf_pe_kkt_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define dpcbf_pe_kkt_SZ_ARG 7
+#define dpcbf_pe_kkt_SZ_ARG 5
 #define dpcbf_pe_kkt_SZ_RES 6
 #define dpcbf_pe_kkt_SZ_IW 0
 #define dpcbf_pe_kkt_SZ_W 0
@@ -175,7 +193,7 @@ const casadi_int* dpcbf_ee_merit_sparsity_in(casadi_int i);
 const casadi_int* dpcbf_ee_merit_sparsity_out(casadi_int i);
 int dpcbf_ee_merit_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int dpcbf_ee_merit_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define dpcbf_ee_merit_SZ_ARG 6
+#define dpcbf_ee_merit_SZ_ARG 4
 #define dpcbf_ee_merit_SZ_RES 2
 #define dpcbf_ee_merit_SZ_IW 0
 #define dpcbf_ee_merit_SZ_W 0
@@ -193,7 +211,7 @@ const casadi_int* dpcbf_ee_kkt_sparsity_in(casadi_int i);
 const casadi_int* dpcbf_ee_kkt_sparsity_out(casadi_int i);
 int dpcbf_ee_kkt_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int dpcbf_ee_kkt_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define dpcbf_ee_kkt_SZ_ARG 7
+#define dpcbf_ee_kkt_SZ_ARG 5
 #define dpcbf_ee_kkt_SZ_RES 6
 #define dpcbf_ee_kkt_SZ_IW 0
 #define dpcbf_ee_kkt_SZ_W 0

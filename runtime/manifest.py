@@ -68,7 +68,7 @@ def check_sources(man: dict[str, Any], root: Path | None = None) -> None:
         rel for rel, digest in man["sources"].items()
         if not (root / rel).is_file() or sha256_file(root / rel) != digest
     )
-    added = sorted(on_disk - listed)
+    added = sorted(on_disk - listed - set(man.get("sources_not_emitted", ())))
     if changed or added:
         raise GeneratedCodeStale(
             "symbolic sources changed since the code was generated; run `make generate && make build`",

@@ -87,4 +87,4 @@ def test_casadi_int_pinned(lib) -> None:
 def test_wrong_input_size_is_an_error(lib) -> None:
     f = lib.function("dpcbf_ee_merit")
     with pytest.raises(ValueError, match="needs 2 values"):
-        f([0.0], [0, 0, 1, 0, 1], [0], [2, 0, 1, 0, 1], [0], 1.0)
+        f([0.0], [0, 0, 1, 0, 1], [2, 0, 1, 0, 1], 1.0)

@@ -32,7 +32,7 @@ SCRIPT = textwrap.dedent(
     r = min_scaling(sq, sq + [3.0, 0.4], kappa=20.0)
     assert r.converged and np.isfinite(r.alpha) and r.grad_a.shape == (4, 2), r
     f = load_library().function("dpcbf_ee_merit")
-    fa, fb = f([0.5, 0.0], [0, 0, 1, 0, 1], [0], [2, 0, 1, 0, 1], [0], 1.0)
+    fa, fb = f([0.5, 0.0], [0, 0, 1, 0, 1], [2, 0, 1, 0, 1], 1.0)
     assert abs(fa[0] - 0.25) < 1e-15 and abs(fb[0] - 2.25) < 1e-15
     assert "casadi" not in sys.modules
     print("ALPHA", r.alpha)

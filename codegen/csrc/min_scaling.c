@@ -36,6 +36,7 @@ typedef struct {
     const double *tha, *auxa, *thb, *auxb;
     double kappa;
     double ell; /* length scale of the pair [m], for unit-consistent residuals */
+    const double *prepa, *prepb; /* per-solve constants (half-planes, centroid), see poly_prep */
     const casadi_real *arg[@MODEL_UPPER@_WORK_ARG + 1];
     casadi_real *res[@MODEL_UPPER@_WORK_RES + 1];
     casadi_int iw[@MODEL_UPPER@_WORK_IW + 1];
@@ -51,16 +52,14 @@ static int finite_all(const double *x, int n) {
 }
 
 static void eval_merit(Ctx *c, const double *z, double *fa, double *fb) {
-    c->arg[0] = z; c->arg[1] = c->tha; c->arg[2] = c->auxa; c->arg[3] = c->thb; c->arg[4] = c->auxb;
-    c->arg[5] = &c->kappa;
+    c->arg[0] = z; c->arg[1] = c->prepa; c->arg[2] = c->prepb; c->arg[3] = &c->kappa;
     c->res[0] = fa; c->res[1] = fb;
     c->merit(c->arg, c->res, c->iw, c->w, 0);
     c->n_eval++;
 }
 
 static void eval_kkt(Ctx *c, const double *z, double lam, KktEval *e) {
-    c->arg[0] = z; c->arg[1] = &lam; c->arg[2] = c->tha; c->arg[3] = c->auxa; c->arg[4] = c->thb;
-    c->arg[5] = c->auxb; c->arg[6] = &c->kappa;
+    c->arg[0] = z; c->arg[1] = &lam; c->arg[2] = c->prepa; c->arg[3] = c->prepb; c->arg[4] = &c->kappa;
     c->res[0] = e->r; c->res[1] = e->j; c->res[2] = &e->fa; c->res[3] = &e->fb; c->res[4] = e->ga;
     c->res[5] = e->gb;
     c->kkt(c->arg, c->res, c->iw, c->w, 0);
@@ -410,6 +409,17 @@ static void shift_poly(Poly *p, const double o[2]) {
     p->center[0] -= o[0]; p->center[1] -= o[1];
 }
 
+/* The polygon's per-solve constants P = (a_x, a_y, c, mask) from the generated poly_prep. */
+#define NPREP (3 * NMAX + 2)
+static void poly_prep(const Poly *p, double *prep) {
+    const casadi_real *arg[@MODEL_UPPER@_WORK_ARG + 1];
+    casadi_real *res[@MODEL_UPPER@_WORK_RES + 1];
+    casadi_int iw[@MODEL_UPPER@_WORK_IW + 1];
+    casadi_real w[@MODEL_UPPER@_WORK_W + 1];
+    arg[0] = p->th; arg[1] = p->mask; res[0] = prep;
+    @MODEL@_poly_prep(arg, res, iw, w, 0);
+}
+
 static const double *local_warm(const double *warm, const double o[2], double buf[3]) {
     if (!warm) return NULL;
     buf[0] = warm[0] - o[0]; buf[1] = warm[1] - o[1]; buf[2] = warm[2];
@@ -425,14 +435,18 @@ int @MODEL@_min_scaling_pp(const double *va, int na, const double *vb, int nb, d
                            double *grad_a, double *grad_b, double *dz_a, double *dz_b) {
     if (!(kappa > 0) || !isfinite(kappa)) return @MODEL_UPPER@_MS_BAD_KAPPA;
     CHECK_WORK(@MODEL@_pp_kkt); CHECK_WORK(@MODEL@_pp_sens); CHECK_WORK(@MODEL@_pp_merit);
+    CHECK_WORK(@MODEL@_poly_prep); CHECK_WORK(@MODEL@_pp_envelope);
     Poly pa, pb;
     int code;
     if ((code = prep_polygon(va, na, &pa))) return -10 - code;
     if ((code = prep_polygon(vb, nb, &pb))) return -20 - code;
     double o[2] = {0.5 * (pa.center[0] + pb.center[0]), 0.5 * (pa.center[1] + pb.center[1])}, wb[3];
     shift_poly(&pa, o); shift_poly(&pb, o);
+    double prepa[NPREP], prepb[NPREP];
+    poly_prep(&pa, prepa); poly_prep(&pb, prepb);
     Ctx c = {@MODEL@_pp_merit, @MODEL@_pp_kkt, @MODEL@_pp_sens, @MODEL@_pp_envelope, 2 * NMAX, 2 * NMAX,
-             pa.th, pa.mask, pb.th, pb.mask, kappa, pair_scale(pa.center, pb.center, pa.radius, pb.radius)};
+             pa.th, pa.mask, pb.th, pb.mask, kappa, pair_scale(pa.center, pb.center, pa.radius, pb.radius),
+             prepa, prepb};
     KktEval e;
     int st = solve(&c, pa.center, pb.center, local_warm(warm, o, wb), max_iter, tol, out, &e);
     if (st == 0 && (grad_a || grad_b || dz_a || dz_b)) {
@@ -450,6 +464,7 @@ int @MODEL@_min_scaling_pe(const double *va, int na, const double *ell_b, double
                            double *grad_a, double *grad_b, double *dz_a, double *dz_b) {
     if (!(kappa > 0) || !isfinite(kappa)) return @MODEL_UPPER@_MS_BAD_KAPPA;
     CHECK_WORK(@MODEL@_pe_kkt); CHECK_WORK(@MODEL@_pe_sens); CHECK_WORK(@MODEL@_pe_merit);
+    CHECK_WORK(@MODEL@_poly_prep); CHECK_WORK(@MODEL@_pe_envelope);
     Poly pa;
     double cb[2], rb;
     int code;
@@ -458,8 +473,10 @@ int @MODEL@_min_scaling_pe(const double *va, int na, const double *ell_b, double
     double o[2] = {0.5 * (pa.center[0] + cb[0]), 0.5 * (pa.center[1] + cb[1])}, wb[3], eb[5];
     shift_poly(&pa, o);
     memcpy(eb, ell_b, sizeof eb); eb[0] -= o[0]; eb[1] -= o[1]; cb[0] -= o[0]; cb[1] -= o[1];
+    double prepa[NPREP];
+    poly_prep(&pa, prepa);
     Ctx c = {@MODEL@_pe_merit, @MODEL@_pe_kkt, @MODEL@_pe_sens, @MODEL@_pe_envelope, 2 * NMAX, 5,
-             pa.th, pa.mask, eb, &ELL_AUX, kappa, pair_scale(pa.center, cb, pa.radius, rb)};
+             pa.th, pa.mask, eb, &ELL_AUX, kappa, pair_scale(pa.center, cb, pa.radius, rb), prepa, eb};
     KktEval e;
     int st = solve(&c, pa.center, cb, local_warm(warm, o, wb), max_iter, tol, out, &e);
     if (st == 0 && (grad_a || grad_b || dz_a || dz_b)) {
@@ -489,7 +506,7 @@ int @MODEL@_min_scaling_ee(const double *ell_a, const double *ell_b, double kapp
     ea[0] -= o[0]; ea[1] -= o[1]; eb[0] -= o[0]; eb[1] -= o[1];
     ca[0] -= o[0]; ca[1] -= o[1]; cb[0] -= o[0]; cb[1] -= o[1];
     Ctx c = {@MODEL@_ee_merit, @MODEL@_ee_kkt, @MODEL@_ee_sens, @MODEL@_ee_envelope, 5, 5,
-             ea, &ELL_AUX, eb, &ELL_AUX, kappa, pair_scale(ca, cb, ra, rb)};
+             ea, &ELL_AUX, eb, &ELL_AUX, kappa, pair_scale(ca, cb, ra, rb), ea, eb};
     KktEval e;
     int st = solve(&c, ca, cb, local_warm(warm, o, wb), max_iter, tol, out, &e);
     if (st == 0 && (grad_a || grad_b || dz_a || dz_b)) {
@@ -532,7 +549,7 @@ int @MODEL@_min_scaling_pp_kkt_sensitivity(const double *va, int na, const doubl
     double o[2] = {0.5 * (pa.center[0] + pb.center[0]), 0.5 * (pa.center[1] + pb.center[1])};
     shift_poly(&pa, o); shift_poly(&pb, o);
     Ctx c = {@MODEL@_pp_merit, @MODEL@_pp_kkt, @MODEL@_pp_sens, @MODEL@_pp_envelope, 2 * NMAX, 2 * NMAX,
-             pa.th, pa.mask, pb.th, pb.mask, kappa, 1.0};
+             pa.th, pa.mask, pb.th, pb.mask, kappa, 1.0, NULL, NULL};
     double out[4] = {0, zl[0] - o[0], zl[1] - o[1], zl[2]};
     double ga[2 * NMAX], gb[2 * NMAX], dza[4 * NMAX], dzb[4 * NMAX];
     eval_sens(&c, out, ga, gb, dza, dzb, 1, 1);
