@@ -557,3 +557,10 @@ int dpcbf_min_scaling_pp_kkt_sensitivity(const double *va, int na, const double 
     fold_poly(&pb, gb, dzb, grad_b, dz_b);
     return 0;
 }
+
+int dpcbf_min_scaling_pp_call(const dpcbf_ms_args *a) {
+    return dpcbf_min_scaling_pp(a->va, a->na, a->vb, a->nb, a->kappa, a->warm, a->max_iter, a->tol, a->out,
+                                  a->grad_a, a->grad_b, a->dz_a, a->dz_b);
+}
+
+int dpcbf_ms_args_size(void) { return (int)sizeof(dpcbf_ms_args); }

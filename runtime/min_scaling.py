@@ -9,6 +9,7 @@ eq. 23 at sharpness κ; its containment offset is :func:`lse_offset`.
 
 from __future__ import annotations
 
+import ctypes as C
 import math
 import time
 from dataclasses import dataclass
@@ -16,7 +17,13 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from runtime.errors import GeometryError, InvalidParameterError, NotConvergedError, TooManyVerticesError
+from runtime.errors import (
+    GeneratedCodeStale,
+    GeometryError,
+    InvalidParameterError,
+    NotConvergedError,
+    TooManyVerticesError,
+)
 from runtime.library import Library, load_library
 from runtime.polygon import shape_error
 
@@ -97,6 +104,18 @@ class MinScaling:
         return self
 
 
+class _MsArgs(C.Structure):
+    """Mirror of ``<model>_ms_args`` in ``codegen/csrc/min_scaling.h`` (checked by size at load)."""
+
+    _fields_ = [
+        ("va", C.c_void_p), ("vb", C.c_void_p), ("warm", C.c_void_p),
+        ("out", C.c_void_p), ("grad_a", C.c_void_p), ("grad_b", C.c_void_p),
+        ("dz_a", C.c_void_p), ("dz_b", C.c_void_p),
+        ("kappa", C.c_double), ("tol", C.c_double),
+        ("na", C.c_int), ("nb", C.c_int), ("max_iter", C.c_int),
+    ]
+
+
 def _ellipse(e: ArrayLike, which: str) -> Array:
     arr = np.ascontiguousarray(e, dtype=np.float64).ravel()
     if arr.size != 5:
@@ -151,6 +170,15 @@ class MinScalingSolver:
         ptr = lambda a: a.ctypes.data  # noqa: E731
         names = ("va", "vb", "out", "_warm", "_ga", "_gb", "_dza", "_dzb", "_ea", "_eb")
         self._p = {k: ptr(getattr(self, k)) for k in names}
+        # The polygon path marshals one struct pointer instead of 13 arguments.
+        self._pp_call = self.lib.driver("min_scaling_pp_call")
+        if self.lib.driver("ms_args_size")() != C.sizeof(_MsArgs):
+            raise GeneratedCodeStale("ms_args layout differs between library and runtime; run `make build`")
+        p = self._p
+        self._args = _MsArgs(va=p["va"], vb=p["vb"], out=p["out"], grad_a=p["_ga"], grad_b=p["_gb"],
+                             kappa=20.0, tol=self.tol, max_iter=self.max_iter)
+        self._args_ref = C.byref(self._args)
+        self._args_grad, self._args_dz = True, False
 
     def _load_polygon(self, dst: Array, v: ArrayLike, which: str) -> int:
         arr = v if isinstance(v, np.ndarray) else np.asarray(v, dtype=np.float64)
@@ -178,13 +206,12 @@ class MinScalingSolver:
         return self._p["_warm"]
 
     def _result(self, status: int, t: float, ga, gb, dza, dzb) -> MinScaling:
-        o = self.out
-        ok = status == 0
-        return MinScaling(
-            float(o[0]), o[1:3].copy(), float(o[3]),
-            ga if ok else None, gb if ok else None, dza if ok else None, dzb if ok else None,
-            int(o[4]), ok, STATUS_NAMES.get(status, str(status)), float(o[5]), int(o[6]), t,
-        )
+        alpha, zx, zy, lam, iters, res, flags = self.out.tolist()
+        if status == 0:
+            return MinScaling(alpha, np.array((zx, zy)), lam, ga, gb, dza, dzb, int(iters), True,
+                              "converged", res, int(flags), t)
+        return MinScaling(alpha, np.array((zx, zy)), lam, None, None, None, None, int(iters), False,
+                          STATUS_NAMES.get(status, str(status)), res, int(flags), t)
 
     def polygons(
         self, verts_a: ArrayLike, verts_b: ArrayLike, kappa: float = 20.0,
@@ -193,13 +220,17 @@ class MinScalingSolver:
         """α* between two LSE-padded polygons (eq. 23), with dα*/d vertices (eq. 11) by default."""
         na = self._load_polygon(self.va, verts_a, "A")
         nb = self._load_polygon(self.vb, verts_b, "B")
-        p = self._p
+        args, p = self._args, self._p
+        args.na = na
+        args.nb = nb
+        args.kappa = kappa
+        args.warm = self._warm_ptr(warm_start)
+        if gradients != self._args_grad or dz != self._args_dz:
+            args.grad_a, args.grad_b = (p["_ga"], p["_gb"]) if gradients else (None, None)
+            args.dz_a, args.dz_b = (p["_dza"], p["_dzb"]) if dz else (None, None)
+            self._args_grad, self._args_dz = gradients, dz
         t0 = time.perf_counter()
-        st = self._pp(
-            p["va"], na, p["vb"], nb, kappa, self._warm_ptr(warm_start), self.max_iter, self.tol, p["out"],
-            p["_ga"] if gradients else None, p["_gb"] if gradients else None,
-            p["_dza"] if dz else None, p["_dzb"] if dz else None,
-        )
+        st = self._pp_call(self._args_ref)
         t = time.perf_counter() - t0
         if st < 0:
             _raise_input(st, {"A": na, "B": nb}, kappa)

@@ -557,3 +557,10 @@ int @MODEL@_min_scaling_pp_kkt_sensitivity(const double *va, int na, const doubl
     fold_poly(&pb, gb, dzb, grad_b, dz_b);
     return 0;
 }
+
+int @MODEL@_min_scaling_pp_call(const @MODEL@_ms_args *a) {
+    return @MODEL@_min_scaling_pp(a->va, a->na, a->vb, a->nb, a->kappa, a->warm, a->max_iter, a->tol, a->out,
+                                  a->grad_a, a->grad_b, a->dz_a, a->dz_b);
+}
+
+int @MODEL@_ms_args_size(void) { return (int)sizeof(@MODEL@_ms_args); }

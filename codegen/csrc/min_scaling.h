@@ -42,6 +42,16 @@ int @MODEL@_min_scaling_pe(const double *va, int na, const double *ell_b, double
 int @MODEL@_min_scaling_ee(const double *ell_a, const double *ell_b, double kappa,
                            const double *warm, int max_iter, double tol, double *out,
                            double *grad_a, double *grad_b, double *dz_a, double *dz_b);
+/* The same as min_scaling_pp with all arguments in one struct: one pointer to marshal from Python. */
+typedef struct {
+    const double *va, *vb, *warm;
+    double *out, *grad_a, *grad_b, *dz_a, *dz_b;
+    double kappa, tol;
+    int na, nb, max_iter;
+} @MODEL@_ms_args;
+int @MODEL@_min_scaling_pp_call(const @MODEL@_ms_args *a);
+int @MODEL@_ms_args_size(void);
+
 /* Many polygon pairs in one call: vertices of pair i at va + i*stride_a (stride in doubles). */
 int @MODEL@_min_scaling_pp_batch(int n_pairs, const double *va, const int *na, int stride_a,
                                  const double *vb, const int *nb, int stride_b, double kappa,
