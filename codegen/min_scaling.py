@@ -24,7 +24,7 @@ import casadi as cs
 from codegen.config import CodegenConfig
 from codegen.ellipse import N_PARAMS as ELL_PARAMS
 from codegen.ellipse import ellipse_scaling, ellipse_scaling_derivatives
-from codegen.polygon import polygon_scaling, prepare_polygon, prepared_scaling_derivatives
+from codegen.polygon import lse_terms, polygon_scaling, prepare_polygon, prepared_scaling_derivatives
 
 
 @dataclass(frozen=True)
@@ -176,12 +176,7 @@ def _envelope_term(kind: ShapeKind, z: cs.SX, th: cs.SX, aux: cs.SX, kappa: cs.S
     a = cs.horzcat(prep[:n], prep[n:2 * n])
     c = prep[2 * n:2 * n + 2]
     _, g, _ = kind.prepared(z, prep, kappa)
-    s = [aux[i] * (a[i, 0] * (z[0] - c[0]) + a[i, 1] * (z[1] - c[1])) for i in range(n)]
-    s = [s[i] + (1 - aux[i]) * -1.0e3 for i in range(n)]
-    m = cs.mmax(cs.vertcat(*s))
-    e = [aux[i] * cs.exp(kappa * (s[i] - m)) for i in range(n)]
-    total = sum(e[1:], e[0])
-    pw = cs.vertcat(*e) / total
+    pw = cs.vertcat(*lse_terms(z, a, c, aux, kappa)[1])
     df_dp = cs.vertcat(pw * (z[0] - c[0]), pw * (z[1] - c[1]), -g, cs.DM.zeros(n))
     return cs.jtimes(prep, th, weight * df_dp, True)
 

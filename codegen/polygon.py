@@ -94,23 +94,26 @@ def prepare_polygon(v: cs.SX, mask: cs.SX) -> tuple[cs.SX, cs.SX]:
     return cs.vertcat(*rows), c
 
 
-def prepared_scaling(z: cs.SX, a: cs.SX, c: cs.SX, mask: cs.SX, kappa: cs.SX) -> cs.SX:
-    """LogSumExp scaling function (eq. 23) from prepared half-planes, in the overflow-free form.
+def lse_terms(z: cs.SX, a: cs.SX, c: cs.SX, mask: cs.SX, kappa: cs.SX) -> tuple[cs.SX, list[cs.SX]]:
+    """F of eq. 23 from prepared half-planes, in the overflow-free form, and the softmax weights p_i.
 
     F(z) = m + (1/κ) ln Σ_i mask_i exp(κ (s_i − m)), s_i = a_i·(z − c), m = max_i s_i (masked edges are set
-    far below the max, which is ≥ 0 for a bounded polygon containing c).
+    far below the max, which is ≥ 0 for a bounded polygon containing c); p_i = ∂F/∂s_i.
     """
     n = a.shape[0]
     s = []
     for i in range(n):
         s_i = a[i, 0] * (z[0] - c[0]) + a[i, 1] * (z[1] - c[1])
         s.append(mask[i] * s_i + (1 - mask[i]) * _MASKED_VALUE)
-    s = cs.vertcat(*s)
-    m = cs.mmax(s)
-    total = 0
-    for i in range(n):
-        total += mask[i] * cs.exp(kappa * (s[i] - m))
-    return m + cs.log(total) / kappa
+    m = cs.mmax(cs.vertcat(*s))
+    e = [mask[i] * cs.exp(kappa * (s[i] - m)) for i in range(n)]
+    total = sum(e[1:], e[0])
+    return m + cs.log(total) / kappa, [ei / total for ei in e]
+
+
+def prepared_scaling(z: cs.SX, a: cs.SX, c: cs.SX, mask: cs.SX, kappa: cs.SX) -> cs.SX:
+    """LogSumExp scaling function (eq. 23) from prepared half-planes (see :func:`lse_terms`)."""
+    return lse_terms(z, a, c, mask, kappa)[0]
 
 
 def prepared_scaling_derivatives(
@@ -122,16 +125,7 @@ def prepared_scaling_derivatives(
     ∇²F = κ (Σ p_i a_i a_iᵀ − ∇F ∇Fᵀ), positive definite by Theorem 2.
     """
     n = a.shape[0]
-    s = []
-    for i in range(n):
-        s_i = a[i, 0] * (z[0] - c[0]) + a[i, 1] * (z[1] - c[1])
-        s.append(mask[i] * s_i + (1 - mask[i]) * _MASKED_VALUE)
-    s = cs.vertcat(*s)
-    m = cs.mmax(s)
-    e = [mask[i] * cs.exp(kappa * (s[i] - m)) for i in range(n)]
-    total = sum(e[1:], e[0])
-    f = m + cs.log(total) / kappa
-    p = [ei / total for ei in e]
+    f, p = lse_terms(z, a, c, mask, kappa)
     gx = sum((p[i] * a[i, 0] for i in range(1, n)), p[0] * a[0, 0])
     gy = sum((p[i] * a[i, 1] for i in range(1, n)), p[0] * a[0, 1])
     hxx = sum((p[i] * a[i, 0] * a[i, 0] for i in range(1, n)), p[0] * a[0, 0] * a[0, 0]) - gx * gx
