@@ -1,0 +1,106 @@
+"""Metrics of one Simulation 1 run, written to ``metrics.json``.
+
+Definitions (units in the key names or below):
+
+* ``collided`` / ``collisions``: from pymunk only (the referee): any contact episode / number of episodes
+  (``begin`` callbacks), also per obstacle with the first contact time [s] and the number of steps in contact.
+* ``min_h``: per obstacle, min of h = α − α0 (eq. 36) over the steps where its constraint is active (the
+  trigger of eq. 36); ``null`` if never active. Not redefined: activations that begin with h < 0 are listed
+  under ``negative_activations`` with the time until h ≥ 0 again.
+* ``min_distance``: per obstacle, min exact polygon distance d_min [m] over all samples.
+* ``tracking_rms``: RMS of the cross-track error from the reference line over all samples [m].
+* ``qp_failures``: steps where the hard CBF-QP did not deliver (``relaxed`` or ``brake`` status);
+  ``max_cbf_violation``: largest (−Γ(h) − L_f h − L_g h u)⁺ of an active row at the applied input [1/s].
+* ``timing_us``: percentiles of the per-step controller time [µs]: barrier evaluations, QP logic (OSQP
+  included), and their total; plant, pymunk and logging excluded.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from runtime.cbf_qp import STATUS_BRAKE, STATUS_RELAXED
+from sims.mobile.scenario import Scenario
+from sims.mobile.simulate import SimResult
+
+H_TOL = 1e-6  # h ≥ −H_TOL counts as satisfied (float round-off of α − α0)
+
+
+def _percentiles(x_s: np.ndarray) -> dict[str, float]:
+    us = 1e6 * np.asarray(x_s)
+    if us.size == 0:
+        return {}
+    p = np.percentile(us, [50, 90, 99])
+    return {"p50": float(p[0]), "p90": float(p[1]), "p99": float(p[2]), "max": float(us.max()),
+            "mean": float(us.mean())}
+
+
+def _activations(t: np.ndarray, h: np.ndarray, active: np.ndarray) -> list[dict[str, Any]]:
+    """Activation intervals of one constraint that start with h < −H_TOL, and how h recovers."""
+    out: list[dict[str, Any]] = []
+    starts = np.flatnonzero(active & ~np.r_[False, active[:-1]])
+    for s in starts:
+        if h[s] >= -H_TOL:
+            continue
+        e = s
+        while e + 1 < active.size and active[e + 1]:
+            e += 1
+        seg = h[s:e + 1]
+        ok = np.flatnonzero(seg >= -H_TOL)
+        out.append({
+            "t_start": float(t[s]), "h_start": float(h[s]), "min_h": float(seg.min()),
+            "t_end": float(t[e]),
+            "recovered_after_s": float(t[s + ok[0]] - t[s]) if ok.size else None,
+        })
+    return out
+
+
+def compute_metrics(sc: Scenario, r: SimResult, scenario_path: str = "") -> dict[str, Any]:
+    """All metrics of a run (module docstring) as a JSON-ready dict."""
+    names = [o.name for o in sc.obstacles]
+    n = len(r.status)
+    tt = r.t[:n]
+    e = np.array([sc.tracker.cross_track_error(s) for s in r.state])
+    per: dict[str, Any] = {}
+    for j, name in enumerate(names):
+        act = r.active[:, j]
+        neg = act & (r.h[:, j] < -H_TOL)
+        per[name] = {
+            "min_h": float(r.h[act, j].min()) if act.any() else None,
+            "min_distance": float(r.d_min[:, j].min()),
+            "t_min_distance": float(r.t[int(r.d_min[:, j].argmin())]),
+            "active_steps": int(act.sum()),
+            "activations": int(np.count_nonzero(act & ~np.r_[False, act[:-1]])),
+            "negative_h_active_steps": int(neg.sum()),
+            "negative_activations": _activations(tt, r.h[:, j], act),
+            "contact_episodes": int(r.contact_episodes[j]),
+            "contact_steps": int(r.contact[:, j].sum()),
+            "first_contact_time": (float(r.t[int(np.argmax(r.contact[:, j]))])
+                                   if r.contact[:, j].any() else None),
+        }
+    statuses = {s: r.status.count(s) for s in sorted(set(r.status))}
+    fails = statuses.get(STATUS_RELAXED, 0) + statuses.get(STATUS_BRAKE, 0)
+    return {
+        "scenario": scenario_path,
+        "use_cbf": r.use_cbf,
+        "dt": sc.dt,
+        "duration": sc.duration,
+        "steps": n,
+        "collided": bool(sum(r.contact_episodes) > 0),
+        "collisions": int(sum(r.contact_episodes)),
+        "min_h": {k: v["min_h"] for k, v in per.items()},
+        "min_distance": {k: v["min_distance"] for k, v in per.items()},
+        "tracking_rms": float(np.sqrt(np.mean(e * e))),
+        "max_cross_track_error": float(np.abs(e).max()),
+        "final_cross_track_error": float(e[-1]),
+        "qp_failures": int(fails),
+        "max_cbf_violation": float(r.violation.max(initial=0.0)),  # of eq. 41 at the applied u [1/s]
+        "statuses": statuses,
+        "osqp_iterations": {"total": int(r.iterations.sum()), "max": int(r.iterations.max(initial=0))},
+        "timing_us": {"barrier": _percentiles(r.barrier_time), "qp": _percentiles(r.qp_time),
+                      "total": _percentiles(r.total_time)},
+        "wall_time_s": r.wall_time,
+        "obstacles": per,
+    }

@@ -1,0 +1,179 @@
+"""Closed loop of Simulation 1: nominal tracker → CBF-QP filter → unicycle, with pymunk as referee.
+
+Per step k (t_k = k·dt, dt = 10 ms):
+
+1. sample the obstacles at t_k (closed form, :mod:`sims.mobile.obstacles`);
+2. u_ref from the line tracker (:mod:`sims.mobile.nominal`);
+3. with the CBF: evaluate one DP-CBF per obstacle (eqs. 36, 37, 42) and solve the CBF-QP (eq. 41) with the
+   braking law as the last fallback; without it: u = u_ref clipped to the input bounds (the barriers are
+   still evaluated, for the plots only);
+4. integrate the unicycle over [t_k, t_k+1] (RK4, zero-order hold) and move the pymunk bodies there; pymunk
+   reports contacts at t_k+1.
+
+The α̇0 term of eq. 40 depends on the robot's heading rate, i.e. on the input u1 being chosen, but
+``CbfEvaluation`` carries α̇0 as one number. As with the paper's eq. 38, the previous step's u1 is passed
+(``heading_rate_a``); the constraint is then off by (∂α̇0/∂ω_A)·(u1 − u1_prev), which is O(dt) for a
+continuous input and matters only where α0 changes, i.e. close to the obstacle.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from runtime.barrier import Array, CbfEvaluation
+from runtime.cbf2d import DirectionalProjectionCbf2D
+from runtime.cbf_qp import BodyState, CbfQpController, ObstacleTerm
+from sims.mobile.scenario import Scenario
+from sims.mobile.unicycle import barrier_rates, body_state, rk4_step
+from sims.mobile.world import World
+
+STATUS_NOMINAL = "nominal"  # no CBF: clipped u_ref applied
+
+BarrierFactory = Callable[[Scenario, int], DirectionalProjectionCbf2D]
+
+
+def default_barrier(sc: Scenario, j: int) -> DirectionalProjectionCbf2D:
+    """DP-CBF between the robot and obstacle j, loading the compiled ``seg2d`` function."""
+    return DirectionalProjectionCbf2D(sc.robot_shape, sc.obstacles[j].shape, sc.alpha0, sc.v_floor,
+                                      smoothing=sc.smoothing, alpha0_rate=sc.alpha0_rate)  # type: ignore[arg-type]
+
+
+@dataclass
+class SimResult:
+    """Sampled trajectories of one run. k = number of obstacles, n = number of steps.
+
+    Attributes
+    ----------
+    t : (n + 1,) sample times [s]
+    state : (n + 1, 4) robot (x [m], y [m], θ [rad], v [m/s])
+    obstacles : (n + 1, k, 3) obstacle (x [m], y [m], heading [rad])
+    u, u_ref : (n, 2) applied and nominal inputs (u1 [rad/s], u2 [m/s²])
+    h, alpha, alpha0 : (n, k) barrier values at t_k (eqs. 36, 42, 37)
+    active : (n, k) trigger of each constraint at t_k
+    d_min : (n + 1, k) exact polygon distance [m]
+    contact : (n + 1, k) pymunk contact at each sample
+    status : (n,) controller status per step
+    iterations : (n,) OSQP iterations
+    violation : (n,) largest violation of an active CBF row at the applied u [1/s] (0 without the CBF)
+    barrier_time, qp_time, total_time : (n,) seconds per step (controller only, no plant or pymunk)
+    wall_time : whole run [s]
+    """
+
+    use_cbf: bool
+    t: Array
+    state: Array
+    obstacles: Array
+    u: Array
+    u_ref: Array
+    h: Array
+    alpha: Array
+    alpha0: Array
+    active: Array
+    d_min: Array
+    contact: Array
+    status: list[str]
+    iterations: Array
+    violation: Array
+    barrier_time: Array
+    qp_time: Array
+    total_time: Array
+    contact_episodes: list[int]
+    controller_stats: dict[str, int]
+    wall_time: float
+
+
+def _evaluate(ego: BodyState, terms: list[ObstacleTerm]) -> list[CbfEvaluation]:
+    """The barriers alone (no-CBF runs log h and d_min too)."""
+    return [
+        tm.barrier.evaluate(ego.position, ego.orientation, ego.velocity, tm.state.position,
+                            tm.state.orientation, tm.state.velocity, **tm.evaluate_kwargs)
+        for tm in terms
+    ]
+
+
+def simulate(
+    sc: Scenario,
+    *,
+    use_cbf: bool = True,
+    barrier_factory: BarrierFactory = default_barrier,
+    progress: Callable[[int, int], None] | None = None,
+) -> SimResult:
+    """Run the scenario; see the module docstring for the step order."""
+    wall0 = time.perf_counter()
+    n, k, dt = sc.steps, len(sc.obstacles), sc.dt
+    barriers = [barrier_factory(sc, j) for j in range(k)]
+    ctrl = CbfQpController(sc.u_min, sc.u_max, weights=sc.weights, gamma=sc.gamma, max_constraints=k,
+                           slack_linear=sc.slack_linear, slack_quadratic=sc.slack_quadratic)
+    motions = [o.motion for o in sc.obstacles]
+    world = World(sc.robot_shape, [o.shape for o in sc.obstacles])
+
+    t = np.arange(n + 1) * dt
+    state = np.empty((n + 1, 4))
+    obs = np.empty((n + 1, k, 3))
+    u_log, u_ref_log = np.empty((n, 2)), np.empty((n, 2))
+    h, alpha, alpha0 = np.empty((n, k)), np.empty((n, k)), np.empty((n, k))
+    active = np.zeros((n, k), dtype=bool)
+    d_min = np.empty((n + 1, k))
+    contact = np.zeros((n + 1, k), dtype=bool)
+    status: list[str] = []
+    iters = np.zeros(n, dtype=int)
+    viol = np.zeros(n)
+    t_bar, t_qp, t_tot = np.zeros(n), np.zeros(n), np.zeros(n)
+
+    s = sc.robot_state0.copy()
+    samples = [m.at(0.0) for m in motions]
+    contact[0] = world.reset((s[:2], s[2]), [(o.position, o.heading) for o in samples])
+    state[0] = s
+    obs[0] = [(o.position[0], o.position[1], o.heading) for o in samples]
+    u_prev = np.zeros(2)
+
+    for i in range(n):
+        u_ref = sc.tracker(s)
+        ego = body_state(s)
+        terms = [
+            ObstacleTerm(barriers[j], samples[j].body_state(), samples[j].rates(),
+                         {"heading_rate_a": float(u_prev[0]), "heading_rate_b": samples[j].heading_rate})
+            for j in range(k)
+        ]
+        if use_cbf:
+            drift, inp = barrier_rates(s)
+            rec = ctrl.step(u_ref, ego, drift, inp, terms, u_brake=sc.tracker.brake(s))
+            u = rec.u
+            status.append(rec.status)
+            iters[i] = rec.iterations
+            viol[i] = rec.max_violation
+            t_bar[i], t_qp[i], t_tot[i] = rec.barrier_time, rec.qp_time, rec.total_time
+            h[i], alpha[i], alpha0[i] = rec.h, rec.alpha, rec.alpha0
+            active[i], d_min[i] = rec.active, rec.d_min
+        else:
+            t0 = time.perf_counter()
+            evs = _evaluate(ego, terms)
+            t_bar[i] = t_tot[i] = time.perf_counter() - t0
+            u = np.clip(u_ref, sc.u_min, sc.u_max)
+            status.append(STATUS_NOMINAL)
+            h[i], alpha[i], alpha0[i] = [e.h for e in evs], [e.alpha for e in evs], [e.alpha0 for e in evs]
+            active[i], d_min[i] = [e.active for e in evs], [e.d_min for e in evs]
+        u_log[i], u_ref_log[i] = u, u_ref
+
+        s = rk4_step(s, u, dt)
+        samples = [m.at(t[i + 1]) for m in motions]
+        contact[i + 1] = world.step(dt, (s[:2], s[2]), [(o.position, o.heading) for o in samples])
+        state[i + 1] = s
+        obs[i + 1] = [(o.position[0], o.position[1], o.heading) for o in samples]
+        u_prev = u
+        if progress is not None:
+            progress(i + 1, n)
+
+    d_min[n] = [barriers[j].distance(s[:2], s[2], samples[j].position, samples[j].heading).distance
+                for j in range(k)]  # fmt: skip
+    return SimResult(
+        use_cbf=use_cbf, t=t, state=state, obstacles=obs, u=u_log, u_ref=u_ref_log, h=h, alpha=alpha,
+        alpha0=alpha0, active=active, d_min=d_min, contact=contact, status=status, iterations=iters,
+        violation=viol, barrier_time=t_bar, qp_time=t_qp, total_time=t_tot,
+        contact_episodes=list(world.contact_episodes), controller_stats=ctrl.stats if use_cbf else {},
+        wall_time=time.perf_counter() - wall0,
+    )
