@@ -21,6 +21,7 @@
 #include "@MODEL@_config.h"
 #include "@MODEL@_funcs.h"
 #include "min_scaling.h"
+#include "shapes.h"
 
 #ifndef M_PI
 #define M_PI 3.14159265358979323846
@@ -280,105 +281,6 @@ static int solve(Ctx *c, const double ca[2], const double cb[2], const double *w
     return st;
 }
 
-/* ---- shape preparation ------------------------------------------------------------------------------- */
-typedef struct {
-    double th[2 * NMAX], mask[NMAX], center[2], radius;
-    int n, ord[NMAX]; /* ord[p]: caller's index of padded CCW vertex p (p < n) */
-} Poly;
-
-int @MODEL@_check_polygon(const double *v, int n) {
-    if (n < 3) return @MODEL_UPPER@_SHAPE_TOO_FEW;
-    if (n > NMAX) return @MODEL_UPPER@_SHAPE_TOO_MANY;
-    if (!finite_all(v, 2 * n)) return @MODEL_UPPER@_SHAPE_NONFINITE;
-    double xmin = v[0], xmax = v[0], ymin = v[1], ymax = v[1];
-    for (int i = 1; i < n; ++i) {
-        xmin = fmin(xmin, v[2 * i]); xmax = fmax(xmax, v[2 * i]);
-        ymin = fmin(ymin, v[2 * i + 1]); ymax = fmax(ymax, v[2 * i + 1]);
-    }
-    double L = hypot(xmax - xmin, ymax - ymin);
-    if (!(L > 0)) return @MODEL_UPPER@_SHAPE_DEGENERATE;
-    double area2 = 0;
-    for (int i = 0; i < n; ++i) {
-        int j = (i + 1) % n;
-        area2 += (v[2 * i] - v[0]) * (v[2 * j + 1] - v[1]) - (v[2 * j] - v[0]) * (v[2 * i + 1] - v[1]);
-    }
-    if (fabs(area2) <= 1e-12 * L * L) return @MODEL_UPPER@_SHAPE_DEGENERATE;
-    double sgn = area2 > 0 ? 1.0 : -1.0, turning = 0;
-    for (int i = 0; i < n; ++i) {
-        int h = (i + n - 1) % n, j = (i + 1) % n;
-        double e0x = v[2 * i] - v[2 * h], e0y = v[2 * i + 1] - v[2 * h + 1];
-        double e1x = v[2 * j] - v[2 * i], e1y = v[2 * j + 1] - v[2 * i + 1];
-        double l0 = hypot(e0x, e0y), l1 = hypot(e1x, e1y);
-        if (l0 <= 1e-9 * L || l1 <= 1e-9 * L) return @MODEL_UPPER@_SHAPE_DEGENERATE; /* duplicate */
-        double cr = sgn * (e0x * e1y - e0y * e1x), dt = e0x * e1x + e0y * e1y;
-        if (fabs(cr) <= 1e-9 * l0 * l1) return dt > 0 ? @MODEL_UPPER@_SHAPE_DEGENERATE : @MODEL_UPPER@_SHAPE_NONCONVEX;
-        if (cr < 0) return @MODEL_UPPER@_SHAPE_NONCONVEX;
-        turning += atan2(cr, dt);
-    }
-    if (fabs(turning - 2 * M_PI) > 1e-6) return @MODEL_UPPER@_SHAPE_NONCONVEX; /* winds more than once */
-    return 0;
-}
-
-static int prep_polygon(const double *v, int n, Poly *p) {
-    int code = @MODEL@_check_polygon(v, n);
-    if (code) return code;
-    double area2 = 0;
-    for (int i = 0; i < n; ++i) {
-        int j = (i + 1) % n;
-        area2 += (v[2 * i] - v[0]) * (v[2 * j + 1] - v[1]) - (v[2 * j] - v[0]) * (v[2 * i + 1] - v[1]);
-    }
-    int rev = area2 < 0;
-    p->n = n;
-    for (int q = 0; q < n; ++q) p->ord[q] = rev ? n - 1 - q : q;
-    double cx = 0, cy = 0, a2 = 0, ox = v[0], oy = v[1];
-    for (int q = 0; q < NMAX; ++q) {
-        int src = p->ord[q < n ? q : n - 1];
-        p->th[2 * q] = v[2 * src];
-        p->th[2 * q + 1] = v[2 * src + 1];
-        p->mask[q] = (q < n - 1 || q == NMAX - 1) ? 1.0 : 0.0;
-    }
-    for (int q = 0; q < n; ++q) { /* centroid, eq. 16, about the first vertex */
-        int s = p->ord[q], t = p->ord[(q + 1) % n];
-        double xi = v[2 * s] - ox, yi = v[2 * s + 1] - oy, xj = v[2 * t] - ox, yj = v[2 * t + 1] - oy;
-        double cr = xi * yj - xj * yi;
-        a2 += cr; cx += (xi + xj) * cr; cy += (yi + yj) * cr;
-    }
-    p->center[0] = cx / (3 * a2) + ox;
-    p->center[1] = cy / (3 * a2) + oy;
-    p->radius = sqrt(0.5 * fabs(a2) / M_PI);
-    return 0;
-}
-
-static int prep_ellipse(const double *e, double center[2], double *radius) {
-    if (!finite_all(e, 5)) return @MODEL_UPPER@_SHAPE_NONFINITE;
-    double det = e[2] * e[4] - e[3] * e[3];
-    if (!(e[2] > 0 && e[4] > 0 && det > 1e-300)) return @MODEL_UPPER@_SHAPE_NOT_PD;
-    double mean = 0.5 * (e[2] + e[4]), rad = hypot(0.5 * (e[2] - e[4]), e[3]);
-    center[0] = e[0]; center[1] = e[1];
-    *radius = 1.0 / sqrt(mean - rad > 0 ? mean - rad : mean); /* largest semi-axis [m] */
-    return 0;
-}
-
-/* Gradients from the sensitivity function, folded back to the caller's polygon layout. */
-static void fold_poly(const Poly *p, const double *g_pad, const double *dz_pad, double *grad, double *dz) {
-    int n = p->n;
-    if (grad) memset(grad, 0, sizeof(double) * 2 * n);
-    if (dz) memset(dz, 0, sizeof(double) * 4 * n);
-    for (int q = 0; q < NMAX; ++q) {
-        int o = p->ord[q < n ? q : n - 1];
-        for (int k = 0; k < 2; ++k) {
-            if (grad) grad[2 * o + k] += g_pad[2 * q + k];
-            if (dz) {
-                dz[2 * o + k] += dz_pad[2 * (2 * q + k)];              /* row z_x */
-                dz[2 * n + 2 * o + k] += dz_pad[2 * (2 * q + k) + 1];  /* row z_y */
-            }
-        }
-    }
-}
-
-/* Gradients at (z, λ) = (out[1], out[2], out[3]). dα/dθ from the envelope form λ∂F_A/∂θ + (1−λ)∂F_B/∂θ
- * (exact at the optimum, and well conditioned even where M is nearly singular, e.g. parallel flat edges);
- * dz/dθ from the KKT system (eqs. 12–13) only when asked. kkt_alpha: take dα/dθ from eq. 11 instead. */
 static void eval_sens(Ctx *c, const double *out, double *ga, double *gb, double *dza, double *dzb,
                       int want_dz, int kkt_alpha) {
     double z[2] = {out[1], out[2]}, lam = out[3], dla[2 * NMAX + 5], dlb[2 * NMAX + 5];
@@ -402,24 +304,6 @@ static const double ELL_AUX = 0.0;
     if (a_ > @MODEL_UPPER@_WORK_ARG + 1 || r_ > @MODEL_UPPER@_WORK_RES + 1 || i_ > @MODEL_UPPER@_WORK_IW + 1 || \
         w_ > @MODEL_UPPER@_WORK_W + 1) return @MODEL_UPPER@_MS_WORKSPACE; } while (0)
 
-/* Solve in a frame centred between the shapes: coordinates far from the origin (e.g. 1e2 m for 0.1 m shapes)
- * would otherwise cost digits in every F_i(z − c). α*, λ and d(α*)/d(θ) are translation invariant. */
-static void shift_poly(Poly *p, const double o[2]) {
-    for (int q = 0; q < NMAX; ++q) { p->th[2 * q] -= o[0]; p->th[2 * q + 1] -= o[1]; }
-    p->center[0] -= o[0]; p->center[1] -= o[1];
-}
-
-/* The polygon's per-solve constants P = (a_x, a_y, c, mask) from the generated poly_prep. */
-#define NPREP (3 * NMAX + 2)
-static void poly_prep(const Poly *p, double *prep) {
-    const casadi_real *arg[@MODEL_UPPER@_WORK_ARG + 1];
-    casadi_real *res[@MODEL_UPPER@_WORK_RES + 1];
-    casadi_int iw[@MODEL_UPPER@_WORK_IW + 1];
-    casadi_real w[@MODEL_UPPER@_WORK_W + 1];
-    arg[0] = p->th; arg[1] = p->mask; res[0] = prep;
-    @MODEL@_poly_prep(arg, res, iw, w, 0);
-}
-
 static const double *local_warm(const double *warm, const double o[2], double buf[3]) {
     if (!warm) return NULL;
     buf[0] = warm[0] - o[0]; buf[1] = warm[1] - o[1]; buf[2] = warm[2];
@@ -436,14 +320,14 @@ int @MODEL@_min_scaling_pp(const double *va, int na, const double *vb, int nb, d
     if (!(kappa > 0) || !isfinite(kappa)) return @MODEL_UPPER@_MS_BAD_KAPPA;
     CHECK_WORK(@MODEL@_pp_kkt); CHECK_WORK(@MODEL@_pp_sens); CHECK_WORK(@MODEL@_pp_merit);
     CHECK_WORK(@MODEL@_poly_prep); CHECK_WORK(@MODEL@_pp_envelope);
-    Poly pa, pb;
+    @MODEL@_poly pa, pb;
     int code;
-    if ((code = prep_polygon(va, na, &pa))) return -10 - code;
-    if ((code = prep_polygon(vb, nb, &pb))) return -20 - code;
+    if ((code = @MODEL@_prep_polygon(va, na, &pa))) return -10 - code;
+    if ((code = @MODEL@_prep_polygon(vb, nb, &pb))) return -20 - code;
     double o[2] = {0.5 * (pa.center[0] + pb.center[0]), 0.5 * (pa.center[1] + pb.center[1])}, wb[3];
-    shift_poly(&pa, o); shift_poly(&pb, o);
-    double prepa[NPREP], prepb[NPREP];
-    poly_prep(&pa, prepa); poly_prep(&pb, prepb);
+    @MODEL@_shift_poly(&pa, o); @MODEL@_shift_poly(&pb, o);
+    double prepa[@MODEL_UPPER@_NPREP], prepb[@MODEL_UPPER@_NPREP];
+    @MODEL@_poly_constants(&pa, prepa); @MODEL@_poly_constants(&pb, prepb);
     Ctx c = {@MODEL@_pp_merit, @MODEL@_pp_kkt, @MODEL@_pp_sens, @MODEL@_pp_envelope, 2 * NMAX, 2 * NMAX,
              pa.th, pa.mask, pb.th, pb.mask, kappa, pair_scale(pa.center, pb.center, pa.radius, pb.radius),
              prepa, prepb};
@@ -452,8 +336,8 @@ int @MODEL@_min_scaling_pp(const double *va, int na, const double *vb, int nb, d
     if (st == 0 && (grad_a || grad_b || dz_a || dz_b)) {
         double ga[2 * NMAX], gb[2 * NMAX], dza[4 * NMAX], dzb[4 * NMAX];
         eval_sens(&c, out, ga, gb, dza, dzb, dz_a || dz_b, 0);
-        fold_poly(&pa, ga, dza, grad_a, dz_a);
-        fold_poly(&pb, gb, dzb, grad_b, dz_b);
+        @MODEL@_fold_poly(&pa, ga, dza, grad_a, dz_a);
+        @MODEL@_fold_poly(&pb, gb, dzb, grad_b, dz_b);
     }
     out[1] += o[0]; out[2] += o[1];
     return st;
@@ -465,16 +349,16 @@ int @MODEL@_min_scaling_pe(const double *va, int na, const double *ell_b, double
     if (!(kappa > 0) || !isfinite(kappa)) return @MODEL_UPPER@_MS_BAD_KAPPA;
     CHECK_WORK(@MODEL@_pe_kkt); CHECK_WORK(@MODEL@_pe_sens); CHECK_WORK(@MODEL@_pe_merit);
     CHECK_WORK(@MODEL@_poly_prep); CHECK_WORK(@MODEL@_pe_envelope);
-    Poly pa;
+    @MODEL@_poly pa;
     double cb[2], rb;
     int code;
-    if ((code = prep_polygon(va, na, &pa))) return -10 - code;
-    if ((code = prep_ellipse(ell_b, cb, &rb))) return -20 - code;
+    if ((code = @MODEL@_prep_polygon(va, na, &pa))) return -10 - code;
+    if ((code = @MODEL@_prep_ellipse(ell_b, cb, &rb))) return -20 - code;
     double o[2] = {0.5 * (pa.center[0] + cb[0]), 0.5 * (pa.center[1] + cb[1])}, wb[3], eb[5];
-    shift_poly(&pa, o);
+    @MODEL@_shift_poly(&pa, o);
     memcpy(eb, ell_b, sizeof eb); eb[0] -= o[0]; eb[1] -= o[1]; cb[0] -= o[0]; cb[1] -= o[1];
-    double prepa[NPREP];
-    poly_prep(&pa, prepa);
+    double prepa[@MODEL_UPPER@_NPREP];
+    @MODEL@_poly_constants(&pa, prepa);
     Ctx c = {@MODEL@_pe_merit, @MODEL@_pe_kkt, @MODEL@_pe_sens, @MODEL@_pe_envelope, 2 * NMAX, 5,
              pa.th, pa.mask, eb, &ELL_AUX, kappa, pair_scale(pa.center, cb, pa.radius, rb), prepa, eb};
     KktEval e;
@@ -482,7 +366,7 @@ int @MODEL@_min_scaling_pe(const double *va, int na, const double *ell_b, double
     if (st == 0 && (grad_a || grad_b || dz_a || dz_b)) {
         double ga[2 * NMAX], gb[5], dza[4 * NMAX], dzb[10];
         eval_sens(&c, out, ga, gb, dza, dzb, dz_a || dz_b, 0);
-        fold_poly(&pa, ga, dza, grad_a, dz_a);
+        @MODEL@_fold_poly(&pa, ga, dza, grad_a, dz_a);
         for (int k = 0; k < 5; ++k) {
             if (grad_b) grad_b[k] = gb[k];
             if (dz_b) { dz_b[k] = dzb[2 * k]; dz_b[5 + k] = dzb[2 * k + 1]; }
@@ -498,8 +382,8 @@ int @MODEL@_min_scaling_ee(const double *ell_a, const double *ell_b, double kapp
     CHECK_WORK(@MODEL@_ee_kkt); CHECK_WORK(@MODEL@_ee_sens); CHECK_WORK(@MODEL@_ee_merit);
     double ca[2], cb[2], ra, rb;
     int code;
-    if ((code = prep_ellipse(ell_a, ca, &ra))) return -10 - code;
-    if ((code = prep_ellipse(ell_b, cb, &rb))) return -20 - code;
+    if ((code = @MODEL@_prep_ellipse(ell_a, ca, &ra))) return -10 - code;
+    if ((code = @MODEL@_prep_ellipse(ell_b, cb, &rb))) return -20 - code;
     if (!isfinite(kappa)) kappa = 1.0; /* unused by ellipses */
     double o[2] = {0.5 * (ca[0] + cb[0]), 0.5 * (ca[1] + cb[1])}, wb[3], ea[5], eb[5];
     memcpy(ea, ell_a, sizeof ea); memcpy(eb, ell_b, sizeof eb);
@@ -542,19 +426,19 @@ int @MODEL@_min_scaling_pp_kkt_sensitivity(const double *va, int na, const doubl
                                            const double *zl, double *grad_a, double *grad_b,
                                            double *dz_a, double *dz_b) {
     CHECK_WORK(@MODEL@_pp_sens);
-    Poly pa, pb;
+    @MODEL@_poly pa, pb;
     int code;
-    if ((code = prep_polygon(va, na, &pa))) return -10 - code;
-    if ((code = prep_polygon(vb, nb, &pb))) return -20 - code;
+    if ((code = @MODEL@_prep_polygon(va, na, &pa))) return -10 - code;
+    if ((code = @MODEL@_prep_polygon(vb, nb, &pb))) return -20 - code;
     double o[2] = {0.5 * (pa.center[0] + pb.center[0]), 0.5 * (pa.center[1] + pb.center[1])};
-    shift_poly(&pa, o); shift_poly(&pb, o);
+    @MODEL@_shift_poly(&pa, o); @MODEL@_shift_poly(&pb, o);
     Ctx c = {@MODEL@_pp_merit, @MODEL@_pp_kkt, @MODEL@_pp_sens, @MODEL@_pp_envelope, 2 * NMAX, 2 * NMAX,
              pa.th, pa.mask, pb.th, pb.mask, kappa, 1.0, NULL, NULL};
     double out[4] = {0, zl[0] - o[0], zl[1] - o[1], zl[2]};
     double ga[2 * NMAX], gb[2 * NMAX], dza[4 * NMAX], dzb[4 * NMAX];
     eval_sens(&c, out, ga, gb, dza, dzb, 1, 1);
-    fold_poly(&pa, ga, dza, grad_a, dz_a);
-    fold_poly(&pb, gb, dzb, grad_b, dz_b);
+    @MODEL@_fold_poly(&pa, ga, dza, grad_a, dz_a);
+    @MODEL@_fold_poly(&pb, gb, dzb, grad_b, dz_b);
     return 0;
 }
 

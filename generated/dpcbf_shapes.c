@@ -1,0 +1,133 @@
+/* Shape preparation for the minimum scaling solver: validation, CCW ordering and padding of polygons to
+ * N_MAX vertices (see codegen/polygon.py for the padding convention), ellipse checks, the local frame, the
+ * per-solve constants, and folding gradients back to the caller's vertex order. */
+#include <math.h>
+#include <string.h>
+
+#include "dpcbf_config.h"
+#include "dpcbf_funcs.h"
+#include "dpcbf_min_scaling.h"
+#include "dpcbf_shapes.h"
+
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
+#define NMAX DPCBF_N_MAX
+
+static int finite_all(const double *x, int n) {
+    for (int i = 0; i < n; ++i) if (!isfinite(x[i])) return 0;
+    return 1;
+}
+
+
+int dpcbf_check_polygon(const double *v, int n) {
+    if (n < 3) return DPCBF_SHAPE_TOO_FEW;
+    if (n > NMAX) return DPCBF_SHAPE_TOO_MANY;
+    if (!finite_all(v, 2 * n)) return DPCBF_SHAPE_NONFINITE;
+    double xmin = v[0], xmax = v[0], ymin = v[1], ymax = v[1];
+    for (int i = 1; i < n; ++i) {
+        xmin = fmin(xmin, v[2 * i]); xmax = fmax(xmax, v[2 * i]);
+        ymin = fmin(ymin, v[2 * i + 1]); ymax = fmax(ymax, v[2 * i + 1]);
+    }
+    double L = hypot(xmax - xmin, ymax - ymin);
+    if (!(L > 0)) return DPCBF_SHAPE_DEGENERATE;
+    double area2 = 0;
+    for (int i = 0; i < n; ++i) {
+        int j = (i + 1) % n;
+        area2 += (v[2 * i] - v[0]) * (v[2 * j + 1] - v[1]) - (v[2 * j] - v[0]) * (v[2 * i + 1] - v[1]);
+    }
+    if (fabs(area2) <= 1e-12 * L * L) return DPCBF_SHAPE_DEGENERATE;
+    double sgn = area2 > 0 ? 1.0 : -1.0, turning = 0;
+    for (int i = 0; i < n; ++i) {
+        int h = (i + n - 1) % n, j = (i + 1) % n;
+        double e0x = v[2 * i] - v[2 * h], e0y = v[2 * i + 1] - v[2 * h + 1];
+        double e1x = v[2 * j] - v[2 * i], e1y = v[2 * j + 1] - v[2 * i + 1];
+        double l0 = hypot(e0x, e0y), l1 = hypot(e1x, e1y);
+        if (l0 <= 1e-9 * L || l1 <= 1e-9 * L) return DPCBF_SHAPE_DEGENERATE; /* duplicate */
+        double cr = sgn * (e0x * e1y - e0y * e1x), dt = e0x * e1x + e0y * e1y;
+        if (fabs(cr) <= 1e-9 * l0 * l1) return dt > 0 ? DPCBF_SHAPE_DEGENERATE : DPCBF_SHAPE_NONCONVEX;
+        if (cr < 0) return DPCBF_SHAPE_NONCONVEX;
+        turning += atan2(cr, dt);
+    }
+    if (fabs(turning - 2 * M_PI) > 1e-6) return DPCBF_SHAPE_NONCONVEX; /* winds more than once */
+    return 0;
+}
+
+int dpcbf_prep_polygon(const double *v, int n, dpcbf_poly *p) {
+    int code = dpcbf_check_polygon(v, n);
+    if (code) return code;
+    double area2 = 0;
+    for (int i = 0; i < n; ++i) {
+        int j = (i + 1) % n;
+        area2 += (v[2 * i] - v[0]) * (v[2 * j + 1] - v[1]) - (v[2 * j] - v[0]) * (v[2 * i + 1] - v[1]);
+    }
+    int rev = area2 < 0;
+    p->n = n;
+    for (int q = 0; q < n; ++q) p->ord[q] = rev ? n - 1 - q : q;
+    double cx = 0, cy = 0, a2 = 0, ox = v[0], oy = v[1];
+    for (int q = 0; q < NMAX; ++q) {
+        int src = p->ord[q < n ? q : n - 1];
+        p->th[2 * q] = v[2 * src];
+        p->th[2 * q + 1] = v[2 * src + 1];
+        p->mask[q] = (q < n - 1 || q == NMAX - 1) ? 1.0 : 0.0;
+    }
+    for (int q = 0; q < n; ++q) { /* centroid, eq. 16, about the first vertex */
+        int s = p->ord[q], t = p->ord[(q + 1) % n];
+        double xi = v[2 * s] - ox, yi = v[2 * s + 1] - oy, xj = v[2 * t] - ox, yj = v[2 * t + 1] - oy;
+        double cr = xi * yj - xj * yi;
+        a2 += cr; cx += (xi + xj) * cr; cy += (yi + yj) * cr;
+    }
+    p->center[0] = cx / (3 * a2) + ox;
+    p->center[1] = cy / (3 * a2) + oy;
+    p->radius = sqrt(0.5 * fabs(a2) / M_PI);
+    return 0;
+}
+
+int dpcbf_prep_ellipse(const double *e, double center[2], double *radius) {
+    if (!finite_all(e, 5)) return DPCBF_SHAPE_NONFINITE;
+    double det = e[2] * e[4] - e[3] * e[3];
+    if (!(e[2] > 0 && e[4] > 0 && det > 1e-300)) return DPCBF_SHAPE_NOT_PD;
+    double mean = 0.5 * (e[2] + e[4]), rad = hypot(0.5 * (e[2] - e[4]), e[3]);
+    center[0] = e[0]; center[1] = e[1];
+    *radius = 1.0 / sqrt(mean - rad > 0 ? mean - rad : mean); /* largest semi-axis [m] */
+    return 0;
+}
+
+/* Gradients from the sensitivity function, folded back to the caller's polygon layout. */
+void dpcbf_fold_poly(const dpcbf_poly *p, const double *g_pad, const double *dz_pad, double *grad,
+                       double *dz) {
+    int n = p->n;
+    if (grad) memset(grad, 0, sizeof(double) * 2 * n);
+    if (dz) memset(dz, 0, sizeof(double) * 4 * n);
+    for (int q = 0; q < NMAX; ++q) {
+        int o = p->ord[q < n ? q : n - 1];
+        for (int k = 0; k < 2; ++k) {
+            if (grad) grad[2 * o + k] += g_pad[2 * q + k];
+            if (dz) {
+                dz[2 * o + k] += dz_pad[2 * (2 * q + k)];              /* row z_x */
+                dz[2 * n + 2 * o + k] += dz_pad[2 * (2 * q + k) + 1];  /* row z_y */
+            }
+        }
+    }
+}
+
+/* Gradients at (z, λ) = (out[1], out[2], out[3]). dα/dθ from the envelope form λ∂F_A/∂θ + (1−λ)∂F_B/∂θ
+ * (exact at the optimum, and well conditioned even where M is nearly singular, e.g. parallel flat edges);
+ * dz/dθ from the KKT system (eqs. 12–13) only when asked. kkt_alpha: take dα/dθ from eq. 11 instead. */
+/* Solve in a frame centred between the shapes: coordinates far from the origin (e.g. 1e2 m for 0.1 m shapes)
+ * would otherwise cost digits in every F_i(z − c). α*, λ and d(α*)/d(θ) are translation invariant. */
+void dpcbf_shift_poly(dpcbf_poly *p, const double o[2]) {
+    for (int q = 0; q < NMAX; ++q) { p->th[2 * q] -= o[0]; p->th[2 * q + 1] -= o[1]; }
+    p->center[0] -= o[0]; p->center[1] -= o[1];
+}
+
+/* The polygon's per-solve constants P = (a_x, a_y, c, mask) from the generated poly_prep. */
+void dpcbf_poly_constants(const dpcbf_poly *p, double *prep) {
+    const casadi_real *arg[DPCBF_WORK_ARG + 1];
+    casadi_real *res[DPCBF_WORK_RES + 1];
+    casadi_int iw[DPCBF_WORK_IW + 1];
+    casadi_real w[DPCBF_WORK_W + 1];
+    arg[0] = p->th; arg[1] = p->mask; res[0] = prep;
+    dpcbf_poly_prep(arg, res, iw, w, 0);
+}
+
