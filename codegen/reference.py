@@ -1,8 +1,18 @@
-"""Reference solvers for problem (8): CasADi ``nlpsol('ipopt')`` on the same scaling functions.
+"""Reference solvers for problem (8), independent of the generated Newton solver; used by tests and
+benchmarks, never by the runtime.
 
-Used by tests and benchmarks to check the generated Newton solver; never by the runtime. Seen here: IPOPT
-needs ``bound_relax_factor = 0`` (its default shifts α by ~1e-8), a tight tolerance, and box bounds on z
-with α ≥ 0 (without them it hits its iteration limit on far-apart pairs).
+- :func:`ipopt_min_scaling`: CasADi ``nlpsol('ipopt')`` on min α s.t. F_A(z) ≤ α, F_B(z) ≤ α with the same
+  symbolic scaling functions (eq. 23).
+- :func:`dual_lower_bound`: g(λ) = min_z λF_A(z) + (1 − λ)F_B(z) ≤ α* for any λ ∈ [0, 1] (weak duality),
+  an unconstrained strictly convex problem that IPOPT solves reliably. With the upper bound max(F_A, F_B)
+  at any z it certifies an α* value where the constrained IPOPT solve fails.
+
+What IPOPT needs here (measured on 10,000 random pairs): ``bound_relax_factor = 0`` (its default shifts α by
+~1e-8), a tight tolerance, the problem translated to the pair's midpoint (coordinates of 1e2 m with 0.1 m
+shapes cost it digits), a box on z that cannot cut off the optimum (see below), α ≥ 0, and a start on the
+segment between the centroids where F_A = F_B. Even so it stops at its iteration limit on ~1 % of pairs,
+stuck at an infeasible point with α far below α*; a second attempt with a small initial barrier parameter and
+a third with a limited-memory Hessian recover part of those.
 """
 
 from __future__ import annotations
@@ -15,6 +25,17 @@ import numpy as np
 
 from codegen.polygon import polygon_scaling
 
+_BASE_OPTS = {
+    "ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.tol": 1e-11,
+    "ipopt.bound_relax_factor": 0.0, "ipopt.max_iter": 300,
+}
+_ATTEMPTS = (
+    {"ipopt.hessian_approximation": "exact"},
+    {"ipopt.hessian_approximation": "exact", "ipopt.mu_init": 1e-4, "ipopt.bound_push": 1e-9,
+     "ipopt.bound_frac": 1e-9},
+    {"ipopt.hessian_approximation": "limited-memory"},
+)
+
 
 @dataclass(frozen=True)
 class ReferenceSolution:
@@ -23,6 +44,7 @@ class ReferenceSolution:
     lam: float
     success: bool
     iterations: int
+    attempts: int
 
 
 def _ccw(v: np.ndarray) -> np.ndarray:
@@ -40,64 +62,99 @@ def _centroid(v: np.ndarray) -> np.ndarray:
     return np.array([((x + x1) * cr).sum(), ((y + y1) * cr).sum()]) / (3 * cr.sum()) + v[0]
 
 
-@lru_cache(maxsize=128)
-def _ipopt_solver(na: int, nb: int, hessian: str = "exact") -> cs.Function:
-    x = cs.SX.sym("x", 3)  # (z_x, z_y, alpha)
-    p = cs.SX.sym("p", 2 * na + 2 * nb + 1)
+def _shapes(p: cs.SX, na: int, nb: int) -> tuple[cs.SX, cs.SX, cs.SX]:
     va = cs.reshape(p[: 2 * na], 2, na)
     vb = cs.reshape(p[2 * na: 2 * na + 2 * nb], 2, nb)
-    kappa = p[-1]
+    return va, vb, p[-1]
+
+
+@lru_cache(maxsize=256)
+def _ipopt_solver(na: int, nb: int, attempt: int) -> cs.Function:
+    x = cs.SX.sym("x", 3)  # (z_x, z_y, alpha)
+    p = cs.SX.sym("p", 2 * na + 2 * nb + 1)
+    va, vb, kappa = _shapes(p, na, nb)
     fa = polygon_scaling(x[:2], va, cs.DM.ones(na), kappa)
     fb = polygon_scaling(x[:2], vb, cs.DM.ones(nb), kappa)
     nlp = {"x": x, "p": p, "f": x[2], "g": cs.vertcat(fa - x[2], fb - x[2])}
-    opts = {
-        "ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
-        "ipopt.tol": 1e-11, "ipopt.bound_relax_factor": 0.0, "ipopt.max_iter": 1000,
-        "ipopt.hessian_approximation": hessian,
-    }
-    return cs.nlpsol(f"ipopt_min_scaling_{na}_{nb}_{hessian.replace('-', '_')}", "ipopt", nlp, opts)
+    opts = {**_BASE_OPTS, **_ATTEMPTS[attempt]}
+    return cs.nlpsol(f"ipopt_min_scaling_{na}_{nb}_{attempt}", "ipopt", nlp, opts)
 
 
 @lru_cache(maxsize=64)
 def _merit(na: int, nb: int) -> cs.Function:
     z = cs.SX.sym("z", 2)
     p = cs.SX.sym("p", 2 * na + 2 * nb + 1)
-    va = cs.reshape(p[: 2 * na], 2, na)
-    vb = cs.reshape(p[2 * na: 2 * na + 2 * nb], 2, nb)
-    fa = polygon_scaling(z, va, cs.DM.ones(na), p[-1])
-    fb = polygon_scaling(z, vb, cs.DM.ones(nb), p[-1])
+    va, vb, kappa = _shapes(p, na, nb)
+    fa = polygon_scaling(z, va, cs.DM.ones(na), kappa)
+    fb = polygon_scaling(z, vb, cs.DM.ones(nb), kappa)
     return cs.Function("merit", [z, p], [cs.vertcat(fa, fb)])
 
 
-def ipopt_min_scaling(va: np.ndarray, vb: np.ndarray, kappa: float) -> ReferenceSolution:
-    """Solve min α s.t. F_A(z) ≤ α, F_B(z) ≤ α (eq. 8) with IPOPT; polygons in either orientation.
+@lru_cache(maxsize=64)
+def _dual_solver(na: int, nb: int) -> cs.Function:
+    z = cs.SX.sym("z", 2)
+    p = cs.SX.sym("p", 2 * na + 2 * nb + 2)  # shapes, κ, λ
+    va, vb, kappa = _shapes(p[:-1], na, nb)
+    lam = p[-1]
+    f = lam * polygon_scaling(z, va, cs.DM.ones(na), kappa) + (1 - lam) * polygon_scaling(
+        z, vb, cs.DM.ones(nb), kappa)
+    return cs.nlpsol(f"ipopt_dual_{na}_{nb}", "ipopt", {"x": z, "p": p, "f": f},
+                     {**_BASE_OPTS, "ipopt.tol": 1e-12})
 
-    Exact Hessian first; if IPOPT reports failure (≈5 % of random pairs here, mostly its iteration limit),
-    one retry with the limited-memory Hessian. ``success`` tells whether either attempt succeeded.
-    """
+
+def _local(va: np.ndarray, vb: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     va, vb = _ccw(va), _ccw(vb)
+    o = 0.5 * (_centroid(va) + _centroid(vb))
+    return va - o, vb - o, o
+
+
+def ipopt_min_scaling(va: np.ndarray, vb: np.ndarray, kappa: float) -> ReferenceSolution:
+    """Solve problem (8) with IPOPT; polygons in either orientation, results in the input frame."""
+    va, vb, o = _local(va, vb)
     na, nb = len(va), len(vb)
     p = np.concatenate([va.ravel(), vb.ravel(), [kappa]])
-    z0 = 0.5 * (va.mean(axis=0) + vb.mean(axis=0))
-    a0 = float(np.max(np.array(_merit(na, nb)(z0, p)).ravel()))  # an upper bound on α*
-    # Box on z, α ≥ 0 (without it IPOPT wanders on far-apart pairs). It cannot cut off the optimum:
+    merit = _merit(na, nb)
+    ca, cb = _centroid(va), _centroid(vb)
+    s_lo, s_hi = 0.0, 1.0  # F_A − F_B increases along the segment from c_A to c_B: bisect
+    for _ in range(50):
+        s = 0.5 * (s_lo + s_hi)
+        fa, fb = np.array(merit(ca + s * (cb - ca), p)).ravel()
+        s_lo, s_hi = (s, s_hi) if fa < fb else (s_lo, s)
+    z0 = ca + 0.5 * (s_lo + s_hi) * (cb - ca)
+    a0 = float(np.max(np.array(merit(z0, p)).ravel()))  # an upper bound on α*
     # F_A(z) ≤ α implies max_i s_i ≤ α, i.e. z in the polygon scaled by α about c_A, so
-    # |z − c_A|∞ ≤ α*·R_A ≤ a0·R_A with R_A the largest vertex distance from the centroid.
-    ca = _centroid(va)
-    r_a = float(np.max(np.linalg.norm(va - ca, axis=1)))
-    half = 1.05 * a0 * r_a + 1e-9
+    # |z − c_A|∞ ≤ α*·R_A ≤ a0·R_A: this box cannot cut off the optimum.
+    half = 1.05 * a0 * float(np.max(np.linalg.norm(va - ca, axis=1))) + 1e-9
     lbx = [ca[0] - half, ca[1] - half, 0.0]
     ubx = [ca[0] + half, ca[1] + half, np.inf]
-    a0 += 1.0  # strictly feasible start
-    for hessian in ("exact", "limited-memory"):
-        solver = _ipopt_solver(na, nb, hessian)
-        sol = solver(x0=[z0[0], z0[1], a0], p=p, lbx=lbx, ubx=ubx, lbg=-np.inf, ubg=0.0)
+    x0 = [z0[0], z0[1], a0 * (1 + 1e-6) + 1e-9]
+    for attempt in range(len(_ATTEMPTS)):
+        solver = _ipopt_solver(na, nb, attempt)
+        sol = solver(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=-np.inf, ubg=0.0)
         stats = solver.stats()
         if stats["return_status"] == "Solve_Succeeded":
             break
     x = np.array(sol["x"]).ravel()
-    lam_g = np.array(sol["lam_g"]).ravel()
     return ReferenceSolution(
-        alpha=float(x[2]), z=x[:2], lam=float(lam_g[0]),
+        alpha=float(x[2]), z=x[:2] + o, lam=float(np.array(sol["lam_g"]).ravel()[0]),
         success=stats["return_status"] == "Solve_Succeeded", iterations=int(stats["iter_count"]),
+        attempts=attempt + 1,
     )
+
+
+def dual_lower_bound(va: np.ndarray, vb: np.ndarray, kappa: float, lam: float, z0: np.ndarray) -> float:
+    """g(λ) = min_z λF_A + (1 − λ)F_B ≤ α* (weak duality), by IPOPT from z0 (input frame)."""
+    va, vb, o = _local(va, vb)
+    na, nb = len(va), len(vb)
+    solver = _dual_solver(na, nb)
+    sol = solver(x0=np.asarray(z0, float) - o, p=np.concatenate([va.ravel(), vb.ravel(), [kappa, lam]]))
+    if not solver.stats()["success"]:
+        return -np.inf  # no certificate: a failed bound must not pass a test
+    return float(sol["f"])
+
+
+def upper_bound(va: np.ndarray, vb: np.ndarray, kappa: float, z: np.ndarray) -> float:
+    """max(F_A(z), F_B(z)) ≥ α* for any z (input frame)."""
+    va, vb, o = _local(va, vb)
+    p = np.concatenate([va.ravel(), vb.ravel(), [kappa]])
+    return float(np.max(np.array(_merit(len(va), len(vb))(np.asarray(z, float) - o, p)).ravel()))

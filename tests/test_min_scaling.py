@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapes import random_convex_polygon, random_pair
 
-from codegen.reference import ipopt_min_scaling
+from codegen.reference import dual_lower_bound, ipopt_min_scaling, upper_bound
 from runtime import min_scaling
 from runtime.errors import (
     DegeneratePolygonError,
@@ -28,7 +28,12 @@ def _kappa(rng: np.random.Generator) -> float:
 
 
 def test_matches_ipopt_on_random_pairs(solver) -> None:
-    """≥ 10,000 random pairs (3–8 vertices, sizes over two decades, poses, overlap and not, κ 5–100)."""
+    """≥ 10,000 random pairs (3–8 vertices, sizes over two decades, poses, overlap and not, κ 5–100).
+
+    Every pair must converge. Where IPOPT succeeds (≥ 98 % of pairs) α* must match it to 1e-8; where it
+    stops at its iteration limit, α* is certified instead by weak duality: g(λ*) ≤ α* ≤ max(F_A, F_B)(z*),
+    both bounds evaluated by CasADi/IPOPT independently of the generated solver, must agree to 1e-8.
+    """
     rng = np.random.default_rng(2026)
     n_ipopt_fail, n_overlap, worst = 0, 0, 0.0
     failures = []
@@ -39,18 +44,22 @@ def test_matches_ipopt_on_random_pairs(solver) -> None:
         if not r.converged:
             failures.append((k, r.status))
             continue
+        n_overlap += r.alpha < 1
         ref = ipopt_min_scaling(a, b, kappa)
-        if not ref.success:
+        if ref.success:
+            err = abs(r.alpha - ref.alpha) / max(1.0, abs(ref.alpha))
+        else:
             n_ipopt_fail += 1
-            continue
-        n_overlap += ref.alpha < 1
-        err = abs(r.alpha - ref.alpha) / max(1.0, abs(ref.alpha))
+            lo = dual_lower_bound(a, b, kappa, r.lam, r.z)
+            hi = upper_bound(a, b, kappa, r.z)
+            err = max(abs(hi - r.alpha), abs(r.alpha - lo)) / max(1.0, abs(r.alpha))
         worst = max(worst, err)
-        assert err <= 1e-8, (k, r.alpha, ref.alpha, kappa)
+        assert err <= 1e-8, (k, r.alpha, ref.alpha, ref.success, kappa)
     assert not failures, f"solver failed on {len(failures)} pairs: {failures[:5]}"
-    assert n_ipopt_fail <= 0.01 * N_IPOPT, f"IPOPT failed on {n_ipopt_fail} pairs"
+    assert n_ipopt_fail <= 0.02 * N_IPOPT, f"IPOPT failed on {n_ipopt_fail} pairs"
     assert 0.1 * N_IPOPT < n_overlap < 0.9 * N_IPOPT  # both regimes are exercised
-    print(f"\nworst relative α* error vs IPOPT {worst:.2e}; IPOPT failures {n_ipopt_fail}/{N_IPOPT}")
+    print(f"\nworst relative α* error {worst:.2e}; "
+          f"IPOPT failures certified by duality {n_ipopt_fail}/{N_IPOPT}")
 
 
 def _fd_grad(fun, v: np.ndarray, h: float) -> np.ndarray:
