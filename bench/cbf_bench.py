@@ -25,22 +25,18 @@ from bench.stats import int_stats, summarize_ns, summarize_us
 
 
 def bench_cbf2d(steps: int = 1000, rounds: int = 5) -> dict[str, Any]:
-    """2D CBF per-call times (see the module docstring)."""
+    """2D CBF per-call times: ``evaluate`` from Python and the one C call inside it (``dp2d``)."""
     from runtime.barrier import Alpha0Schedule
     from runtime.cbf2d import DirectionalProjectionCbf2D
-    from runtime.library import load_library
     from runtime.polygon2d import rectangle
 
-    lib = load_library()
-    seg = lib.function(f"{lib.model}_seg2d")
     box = rectangle(3.0, 2.0)
-    cbf = DirectionalProjectionCbf2D(box, box, Alpha0Schedule(tau=0.3, delta=0.05), 0.05, function=seg,
-                                     n_max=lib.n_max, record_timings=True)
+    cbf = DirectionalProjectionCbf2D(box, box, Alpha0Schedule(tau=0.3, delta=0.05), 0.05, record_timings=True)
     dt, h = 0.01, math.radians(45.0)
     va = np.array([math.cos(h), math.sin(h)])
     vb = np.array([0.5, -0.2])
     pb0 = np.array([0.75, 5.65])
-    total, raw, dist, segt, active = [], [], [], [], 0
+    total, c_call, active = [], [], 0
     pc = time.perf_counter_ns
     for _ in range(rounds):
         for k in range(steps):
@@ -48,24 +44,14 @@ def bench_cbf2d(steps: int = 1000, rounds: int = 5) -> dict[str, Any]:
             pa, pb = t * va, pb0 + t * vb
             t0 = pc()
             ev = cbf.evaluate(pa, h, va, pb, 0.0, vb, heading_rate_a=0.0, heading_rate_b=0.0)
-            t1 = pc()
-            seg.call_buffers()
-            t2 = pc()
-            total.append(t1 - t0)
-            raw.append(t2 - t1)
-            dist.append(ev.timings.get("distance_us", math.nan))
-            segt.append(ev.timings.get("seg2d_us", math.nan))
+            total.append(pc() - t0)
+            c_call.append(ev.timings.get("c_us", math.nan))
             active += bool(ev.active)
-    s_total, s_raw = summarize_ns(total), summarize_ns(raw)
+    s_total, s_c = summarize_ns(total), summarize_us(c_call)
     med = s_total["median_us"]
-    s_dist, s_seg = summarize_us(dist), summarize_us(segt)
     return {
-        "evaluate": s_total, "generated_call": s_raw,
-        "timings": {"distance_us": s_dist, "seg2d_us": s_seg},
-        "shares_of_median_call": {"distance": s_dist["median_us"] / med,
-                                  "seg2d_wrapper": s_seg["median_us"] / med,
-                                  "generated_call": s_raw["median_us"] / med},
-        "python_around_generated_share": 1.0 - s_raw["median_us"] / med,
+        "evaluate": s_total, "c_pipeline": s_c,
+        "python_around_generated_share": 1.0 - s_c["median_us"] / med,
         "active_fraction": active / len(total), "steps": steps, "rounds": rounds,
     }
 

@@ -8,7 +8,6 @@ time (everything: set-up, controller, plant, pymunk, logging).
 
 from __future__ import annotations
 
-import time
 from typing import Any
 
 STEP_TARGET_US = 50.0
@@ -17,21 +16,14 @@ WALL_TARGET_DURATION_S = 60.0
 
 
 def bench_controller(duration: float = WALL_TARGET_DURATION_S) -> dict[str, Any]:
-    """Run the scenario once and return timing percentiles, wall time and the targets."""
-    from sims.mobile.metrics import compute_metrics
-    from sims.mobile.scenario import DEFAULT_SCENARIO, load_scenario
-    from sims.mobile.simulate import simulate
+    """Run the scenario once (:func:`sims.mobile.bench.bench_controller`) and add the targets."""
+    from sims.mobile.bench import bench_controller as run
 
-    sc = load_scenario(DEFAULT_SCENARIO, duration=duration)
-    t0 = time.perf_counter()
-    res = simulate(sc, use_cbf=True)
-    wall = time.perf_counter() - t0
-    m = compute_metrics(sc, res, scenario_path=str(DEFAULT_SCENARIO))
-    p50 = m["timing_us"]["total"].get("p50")
+    res = run(duration=duration)
+    p50 = res["timing_us"]["total"].get("p50")
+    wall = res["wall_time_s"]
     return {
-        "duration_s": duration, "steps": m["steps"], "wall_time_s": wall, "sim_wall_time_s": m["wall_time_s"],
-        "timing_us": m["timing_us"], "collided": m["collided"], "qp_failures": m["qp_failures"],
-        "statuses": m["statuses"],
+        **res,
         "targets": [
             {"name": "controller step, median", "value": p50, "limit": STEP_TARGET_US, "comparison": "<=",
              "unit": "us", "met": None if p50 is None else p50 <= STEP_TARGET_US},

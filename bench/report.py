@@ -87,7 +87,7 @@ def _cbf_rows(res: dict[str, Any]) -> list[list[str]]:
     c2, c3, ctl = res.get("cbf2d") or {}, res.get("cbf3d") or {}, res.get("controller") or {}
     if "evaluate" in c2:
         rows.append(["2D CBF evaluate", _us(c2["evaluate"]), _us(c2["evaluate"], "p99_us"),
-                     f"generated call {_us(c2['generated_call'])} µs; Python around it "
+                     f"C pipeline {_us(c2['c_pipeline'])} µs; Python around it "
                      f"{100 * c2['python_around_generated_share']:.0f} %"])
     if "evaluate" in c3:
         sh = c3["shares_of_median_record_total"]

@@ -11,12 +11,15 @@ State conventions (world frame W, SI units):
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
 
 Array = NDArray[np.float64]
+_R = TypeVar("_R")
 
 
 @dataclass(frozen=True)
@@ -101,6 +104,10 @@ def lie_derivatives(
 ) -> tuple[float, Array]:
     """Split dh/dt into L_f h + L_g h u for a controlled body A and an uncontrolled body B (eqs. 6, 40).
 
+    L_f h = ⟨∂α/∂x_A, f_A⟩ + ⟨∂α/∂x_B, ẋ_B⟩ − α̇0 and L_g h = (∂α/∂x_A)ᵀ g_A, each inner product summed over
+    the position, orientation and velocity parts. Computed in plain floats (:func:`lie_derivatives_flat`);
+    rates that are not plain vectors and matrices go through the NumPy form :meth:`CbfEvaluation.dh_dt`.
+
     Parameters
     ----------
     ev
@@ -117,9 +124,88 @@ def lie_derivatives(
     lg : (m,) array
         L_g h.
     """
-    lf = float(ev.dh_dt(drift_a, drift_b))
-    lg = np.asarray(_contract(ev.grad_a, input_a), dtype=float).ravel()
-    return lf, lg
+    try:
+        lf, lg = lie_derivatives_flat(ev, flat_drift(drift_a), flat_drift(drift_b), flat_input(input_a))
+    except (TypeError, ValueError, AttributeError):  # not plain vectors and matrices: let NumPy decide
+        lf = float(ev.dh_dt(drift_a, drift_b))
+        return lf, np.asarray(_contract(ev.grad_a, input_a), dtype=float).ravel()
+    return lf, np.array(lg, dtype=float)
+
+
+def flat_gradient(g: BodyGradient) -> list[float]:
+    """(position, orientation, velocity) of ``g`` as one plain-float list."""
+    return g.position.tolist() + g.orientation.tolist() + g.velocity.tolist()
+
+
+def flat_drift(r: BodyRates) -> list[float]:
+    """Drift rates in the order of :func:`flat_gradient`, as one plain-float list."""
+    try:
+        return r.position.tolist() + r.orientation.tolist() + r.velocity.tolist()
+    except AttributeError:  # fields given as sequences rather than arrays
+        return _as_list(r.position) + _as_list(r.orientation) + _as_list(r.velocity)
+
+
+def flat_input(r: BodyRates) -> list[tuple[float, ...]]:
+    """Input matrices stacked in the order of :func:`flat_gradient`, as the m plain-float columns."""
+    try:
+        rows = r.position.tolist() + r.orientation.tolist() + r.velocity.tolist()
+    except AttributeError:
+        rows = _as_list(r.position) + _as_list(r.orientation) + _as_list(r.velocity)
+    return list(zip(*rows, strict=True))
+
+
+def lie_derivatives_flat(
+    ev: CbfEvaluation, drift_a: Sequence[float], drift_b: Sequence[float], input_a: Sequence[Sequence[float]]
+) -> tuple[float, list[float]]:
+    """:func:`lie_derivatives` (eq. 40) on the plain-float forms above: (L_f h, L_g h as a list).
+
+    For the per-step path, where NumPy's per-call overhead (~1 µs per operation on 2-vectors) would exceed
+    the arithmetic: convert A's rates once per step (:func:`flat_drift`, :func:`flat_input`), then contract
+    per obstacle. The sums run over the stacked (position, orientation, velocity) entries in order, so they
+    agree with the NumPy form to rounding.
+
+    Raises
+    ------
+    ValueError, TypeError, AttributeError
+        Shapes that do not contract (a gradient and its rates differ in length, a rate is not a vector), or
+        gradients that are not NumPy arrays.
+    """
+    a, b = ev.grad_a, ev.grad_b
+    ga = a.position.tolist() + a.orientation.tolist() + a.velocity.tolist()  # flat_gradient, inlined
+    gb = b.position.tolist() + b.orientation.tolist() + b.velocity.tolist()
+    return _dot(ga, drift_a) + _dot(gb, drift_b) - ev.alpha0_dot, [_dot(ga, col) for col in input_a]
+
+
+def _as_list(x: Any) -> list[Any]:
+    out = x.tolist() if isinstance(x, np.ndarray) else np.asarray(x, dtype=float).tolist()
+    if not isinstance(out, list):
+        raise TypeError(f"expected a vector or matrix, got {x!r}")
+    return out
+
+
+def _dot(a: Sequence[float], b: Sequence[float]) -> float:
+    """a · b left to right (b must be a plain-float sequence of the same length)."""
+    n = len(a)
+    if len(b) != n:
+        raise ValueError(f"cannot contract lengths {n} and {len(b)}")
+    if n == 5:  # a 2D body state (p, θ, v): the same sum, unrolled
+        return a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3] + a[4] * b[4]
+    s = 0.0
+    for i in range(n):  # indexing beats zip(strict=True) by ~40 % on these short lists
+        s += a[i] * b[i]
+    return s
+
+
+def fast_record(cls: type[_R], values: dict[str, Any]) -> _R:
+    """An instance of the frozen dataclass ``cls`` with every field given in ``values``, built without
+    ``__init__`` (whose per-field ``object.__setattr__`` costs ~0.1 µs a field on the per-step path).
+
+    The caller supplies every field (defaults, validation and ``__post_init__`` are not applied); use only
+    for records without ``__post_init__`` (:class:`BodyGradient`, :class:`CbfEvaluation`, step records).
+    """
+    obj = object.__new__(cls)
+    obj.__dict__.update(values)
+    return obj
 
 
 @dataclass(frozen=True)

@@ -8,8 +8,8 @@ Each step solves
 
 with Γ an extended class-K function (linear Γ(h) = γ·h by default, eq. 3). The QP is set up once with a fixed
 sparsity for ``max_constraints`` CBF rows; a row whose constraint is inactive gets l = −inf, so the trigger
-can switch rows on and off without a new setup. Every step updates q, l, u and the values of A and warm-starts
-from the previous solution.
+can switch rows on and off without a new setup. Every step updates q and, where they changed, the CBF rows of
+l and the values of A (u and the bound rows are constant), and warm-starts from the previous solution.
 
 Fallback chain (the step status says which link delivered u; counts are kept in ``stats``):
 
@@ -45,13 +45,22 @@ import math
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 import osqp
 import scipy.sparse as sp
 
-from runtime.barrier import Array, BodyRates, CbfEvaluation, lie_derivatives
+from runtime.barrier import (
+    Array,
+    BodyRates,
+    CbfEvaluation,
+    fast_record,
+    flat_drift,
+    flat_input,
+    lie_derivatives,
+    lie_derivatives_flat,
+)
 from runtime.errors import NonFiniteInputError, QpInfeasibleError
 
 GammaFn = Callable[[float], float]
@@ -68,6 +77,9 @@ STATUSES = (STATUS_REFERENCE, STATUS_OPTIMAL, STATUS_INEXACT, STATUS_RELAXED, ST
 _STOPPED = (osqp.SolverStatus.OSQP_MAX_ITER_REACHED, osqp.SolverStatus.OSQP_TIME_LIMIT_REACHED)
 
 _SOLVED = (osqp.SolverStatus.OSQP_SOLVED, osqp.SolverStatus.OSQP_SOLVED_INACCURATE)
+# The same as plain ints, for the per-step path (comparing an int with a pybind11 enum is slow).
+_USABLE = frozenset(int(s) for s in _SOLVED + _STOPPED)
+_CONVERGED = int(osqp.SolverStatus.OSQP_SOLVED)
 _INF = 1e30  # OSQP_INFTY: bounds at or beyond it are treated as infinite
 
 # Control-loop settings. Tolerances well below an actuator's resolution; rho = 1 suits the normalised rows
@@ -258,13 +270,12 @@ class CbfQpController:
         # A = [G; I], G dense (k, m). CSC column j holds G[:, j] then the bound row k + j.
         indices = np.concatenate([np.r_[np.arange(k), k + j] for j in range(m)])
         indptr = np.arange(m + 1) * (k + 1)
-        self._hard_ax = np.zeros((m, k + 1))
-        self._hard_ax[:, k] = 1.0
-        A = sp.csc_matrix((self._hard_ax.ravel().copy(), indices, indptr), shape=(k + m, m))
-        self._hard_l = np.concatenate([np.full(k, -_INF), self.u_min])
-        self._hard_u = np.concatenate([np.full(k, _INF), self.u_max])
-        self._hard = _Osqp(sp.csc_matrix(2.0 * np.triu(self.W)), np.zeros(m), A, self._hard_l, self._hard_u,
-                           settings)
+        ax = np.zeros((m, k + 1))
+        ax[:, k] = 1.0
+        A = sp.csc_matrix((ax.ravel(), indices, indptr), shape=(k + m, m))
+        lo = np.concatenate([np.full(k, -_INF), self.u_min])
+        hi = np.concatenate([np.full(k, _INF), self.u_max])
+        self._hard = _Osqp(sp.csc_matrix(2.0 * np.triu(self.W)), np.zeros(m), A, lo, hi, settings, k, m)
 
     def _setup_relaxed(self, settings: dict[str, Any]) -> None:
         m, k = self.m, self.k_max
@@ -273,19 +284,18 @@ class CbfQpController:
         cols_idx += [np.array([i, k + m + i]) for i in range(k)]  # s_i: its CBF row and its bound row
         indices = np.concatenate(cols_idx)
         indptr = np.concatenate([[0], np.cumsum([c.size for c in cols_idx])])
-        self._relax_u_ax = np.zeros((m, k + 1))
-        self._relax_u_ax[:, k] = 1.0
-        self._relax_s_ax = np.ones((k, 2))  # slack coefficient 1 in its (normalised) row, and s_i ≥ 0
-        data = np.concatenate([self._relax_u_ax.ravel(), self._relax_s_ax.ravel()])
+        u_ax = np.zeros((m, k + 1))
+        u_ax[:, k] = 1.0
+        s_ax = np.ones((k, 2))  # slack coefficient 1 in its (normalised) row, and s_i ≥ 0
+        data = np.concatenate([u_ax.ravel(), s_ax.ravel()])  # same u columns as the hard QP, then constants
         A = sp.csc_matrix((data, indices, indptr), shape=(k + m + k, n))
         P = np.zeros((n, n))
         P[:m, :m] = 2.0 * self.W
         P[m:, m:] = 2.0 * self.slack_quadratic * np.eye(k)
-        self._relax_l = np.concatenate([np.full(k, -_INF), self.u_min, np.zeros(k)])
-        self._relax_u = np.concatenate([np.full(k, _INF), self.u_max, np.full(k, _INF)])
-        self._relax_q = np.concatenate([np.zeros(m), np.full(k, self.slack_linear)])
-        self._relax = _Osqp(sp.csc_matrix(np.triu(P)), self._relax_q, A, self._relax_l, self._relax_u,
-                            settings)
+        lo = np.concatenate([np.full(k, -_INF), self.u_min, np.zeros(k)])
+        hi = np.concatenate([np.full(k, _INF), self.u_max, np.full(k, _INF)])
+        q = np.concatenate([np.zeros(m), np.full(k, self.slack_linear)])
+        self._relax = _Osqp(sp.csc_matrix(np.triu(P)), q, A, lo, hi, settings, k, m)
 
     # --- public API -------------------------------------------------------------------------------------
     @property
@@ -341,32 +351,46 @@ class CbfQpController:
     ) -> StepRecord:
         """Filter u_ref given barrier evaluations already made (one per obstacle, same order as rates).
 
-        L_f h and L_g h come from :func:`runtime.barrier.lie_derivatives` (eq. 40) for active rows only.
+        L_f h and L_g h (eq. 40) are those of :func:`runtime.barrier.lie_derivatives`, for active rows only;
+        A's rates are converted to plain floats once per step (:func:`runtime.barrier.flat_input`).
         """
         t_q = time.perf_counter()
         t_start = t_q if t_start is None else t_start
-        k = len(evaluations)
+        k, m = len(evaluations), self.m
         if len(obstacle_rates) != k:
             raise ValueError(f"{k} evaluations but {len(obstacle_rates)} obstacle rates")
-        lf, lg = [0.0] * k, [[0.0] * self.m for _ in range(k)]
+        ur = _as_list(u_ref, m)
+        zero = [0.0] * m  # shared by the inactive rows: nothing below writes into a row
+        lf, lg = [0.0] * k, [zero] * k
+        h, alpha, alpha0, d_min, active = [], [], [], [], []
+        flat_a: Any = False  # A's rates in plain floats, converted at the first active row
         for j, ev in enumerate(evaluations):
+            h.append(ev.h)
+            alpha.append(ev.alpha)
+            alpha0.append(ev.alpha0)
+            d_min.append(ev.d_min)
+            active.append(ev.active)
             if ev.active:
-                lf_j, lg_j = lie_derivatives(ev, ego_drift, obstacle_rates[j], ego_input)
-                lf[j], lg[j] = lf_j, lg_j.tolist()
-        h = [ev.h for ev in evaluations]
-        active = [ev.active for ev in evaluations]
-        sol = self._chain(_as_list(u_ref, self.m), h, lf, lg, active, u_brake)
-        # One array for the per-obstacle scalars: each np.array call costs ~0.5 µs on this path.
-        vals = np.array([h, [ev.alpha for ev in evaluations], [ev.alpha0 for ev in evaluations],
-                         [ev.d_min for ev in evaluations], lf], dtype=float).reshape(5, k)
-        lg_arr = np.array(lg, dtype=float).reshape(k, self.m)
+                if flat_a is False:
+                    flat_a = _flat_ego(ego_drift, ego_input)
+                lf[j], lg[j] = _row(ev, flat_a, ego_drift, obstacle_rates[j], ego_input, m)
+        u, status, iters, slack, viol = self._chain(ur, h, lf, lg, active, u_brake)
+        # One array for every float of the record (each np.array call costs ~0.5 µs on this path), sliced.
+        flat = u + ur + h + alpha + alpha0 + d_min + lf + slack
+        for row in lg:
+            flat += row
+        vals = np.array(flat, dtype=float)
+        o = 2 * m
+        rec = {
+            "u": vals[:m], "u_ref": vals[m:o], "status": status, "iterations": iters,
+            "h": vals[o:o + k], "alpha": vals[o + k:o + 2 * k], "alpha0": vals[o + 2 * k:o + 3 * k],
+            "d_min": vals[o + 3 * k:o + 4 * k], "active": np.array(active, dtype=bool),
+            "lf": vals[o + 4 * k:o + 5 * k], "slack": vals[o + 5 * k:o + 6 * k],
+            "lg": vals[o + 6 * k:].reshape(k, m), "max_violation": viol, "barrier_time": barrier_time,
+        }
         t_end = time.perf_counter()  # record assembly included: it is part of every step
-        return StepRecord(
-            u=sol.u, u_ref=np.array(u_ref, dtype=float).ravel(), status=sol.status, iterations=sol.iterations,
-            h=vals[0], alpha=vals[1], alpha0=vals[2], d_min=vals[3], active=np.array(active, dtype=bool),
-            lf=vals[4], lg=lg_arr, slack=sol.slack, max_violation=sol.violation, barrier_time=barrier_time,
-            qp_time=t_end - t_q, total_time=t_end - t_start,
-        )
+        rec["qp_time"], rec["total_time"] = t_end - t_q, t_end - t_start
+        return fast_record(StepRecord, rec)
 
     def solve(
         self,
@@ -380,17 +404,20 @@ class CbfQpController:
     ) -> QpSolution:
         """Run the fallback chain on explicit rows: h (k,), L_f h (k,), L_g h (k, m), active (k,)."""
         lg_list = np.asarray(lg, dtype=float).reshape(len(h), self.m).tolist()
-        return self._chain(_as_list(u_ref, self.m), [float(x) for x in h], [float(x) for x in lf], lg_list,
-                           [bool(a) for a in active], u_brake)
+        u, status, iters, slack, viol = self._chain(
+            _as_list(u_ref, self.m), [float(x) for x in h], [float(x) for x in lf], lg_list,
+            [bool(a) for a in active], u_brake)
+        return QpSolution(np.array(u, dtype=float), status, iters, np.array(slack, dtype=float), viol)
 
     # --- internals ----------------------------------------------------------------------------------------
     # The hot path works on Python floats: for m = 2 and a handful of rows, NumPy's per-call overhead
     # (several µs per reduction) would dominate the step time.
     def _chain(self, ur: list[float], h: list[float], lf: list[float], lg: list[list[float]],
-               active: list[bool], u_brake: Sequence[float] | Array | None) -> QpSolution:
-        if not all(math.isfinite(x) for x in ur):
-            raise NonFiniteInputError("u_ref must be finite", u_ref=ur)
-        gam = self.gamma
+               active: list[bool], u_brake: Sequence[float] | Array | None) -> _Chained:
+        for x in ur:
+            if not math.isfinite(x):
+                raise NonFiniteInputError("u_ref must be finite", u_ref=ur)
+        gam, floor, isfinite = self.gamma, self.lg_floor, math.isfinite
         rows: list[int] = []
         gn: list[list[float]] = []
         bn: list[float] = []
@@ -401,10 +428,10 @@ class CbfQpController:
                 continue
             g = lg[j]
             rhs = -gam(h[j]) - lf[j]  # L_g h u ≥ rhs  (eq. 41)
-            nrm = math.sqrt(sum(x * x for x in g))
-            if not (math.isfinite(rhs) and math.isfinite(nrm)):
+            nrm = math.sqrt(_dot(g, g))
+            if not (isfinite(rhs) and isfinite(nrm)):
                 raise NonFiniteInputError("non-finite CBF row", row=j, h=h[j], lf=lf[j], lg=g)
-            if nrm < self.lg_floor:
+            if nrm < floor:
                 if rhs > 0.0:
                     dead.append((j, rhs))
                 continue
@@ -421,7 +448,8 @@ class CbfQpController:
                 return self._done(ur, STATUS_REFERENCE, 0, [0.0] * k, 0.0)
             u, exact, it = self._solve_hard(ur, gn, bn)
             iters += it
-            ok = u is not None and _violation(u, gn, bn, self._lo, self._hi) <= self.accept_tol
+            # u is clipped to the box (_accept), so only the rows can fail the check
+            ok = u is not None and _row_violation(u, gn, bn) <= self.accept_tol
             if not (ok and exact):
                 # ADMM stalls on nearly parallel rows/bounds or a degenerate feasible set: try the exact
                 # active-set solution around its iterate before settling for it or relaxing.
@@ -458,66 +486,99 @@ class CbfQpController:
                        norms: list[float]) -> float:
         worst = 0.0
         for i in range(len(rows)):
-            worst = max(worst, (bn[i] - _dot(gn[i], u)) * norms[i])
+            d = (bn[i] - _dot(gn[i], u)) * norms[i]
+            if d > worst:
+                worst = d
         return worst
 
-    def _done(self, u: list[float], status: str, iters: int, slack: list[float], viol: float) -> QpSolution:
+    def _done(self, u: list[float], status: str, iters: int, slack: list[float], viol: float) -> _Chained:
         self._stats.counts[status] += 1
-        return QpSolution(np.array(u, dtype=float), status, iters, np.array(slack, dtype=float), viol)
+        return u, status, iters, slack, viol
 
     def _solve_hard(self, ur: list[float], gn: list[list[float]], bn: list[float]) -> tuple[_Maybe, bool,
                                                                                               int]:
-        k, r = self.k_max, len(bn)
-        ax, lo = self._hard_ax, self._hard_l
-        ax[:, :k] = 0.0
-        lo[:k] = -_INF
-        if r:
-            ax[:, :r] = np.array(gn).T
-            lo[:r] = bn
-        res = self._hard.solve(self._q_of(ur), lo, self._hard_u, ax.ravel())
+        res = self._hard.solve(self._q_of(ur), *_pack_rows(gn, bn, self.k_max, self.m))
         return (*self._accept(res, self.m), res.iterations)
 
     def _solve_relaxed(self, ur: list[float], gn: list[list[float]], bn: list[float]) -> tuple[_Maybe, bool,
                                                                                                  int]:
-        m, k, r = self.m, self.k_max, len(bn)
-        ax, lo, q = self._relax_u_ax, self._relax_l, self._relax_q
-        ax[:, :k] = 0.0
-        lo[:k] = -_INF
-        if r:
-            ax[:, :r] = np.array(gn).T
-            lo[:r] = bn
-        q[:m] = self._q_of(ur)
-        res = self._relax.solve(q, lo, self._relax_u, np.concatenate([ax.ravel(), self._relax_s_ax.ravel()]))
-        return (*self._accept(res, m), res.iterations)
+        res = self._relax.solve(self._q_of(ur), *_pack_rows(gn, bn, self.k_max, self.m))
+        return (*self._accept(res, self.m), res.iterations)
 
-    def _q_of(self, ur: list[float]) -> Array:
+    def _q_of(self, ur: list[float]) -> list[float]:
         # ‖u − u_ref‖²_W = ½ uᵀ(2W)u − (2W u_ref)ᵀu + const
-        return np.array([-2.0 * _dot(row, ur) for row in self._w_rows])
+        return [-2.0 * _dot(row, ur) for row in self._w_rows]
 
     def _accept(self, res: _Result, m: int) -> tuple[_Maybe, bool]:
         """(u clipped to the box, converged) from an OSQP result, or (None, False) if there is no usable x."""
         status = res.status
-        if status not in _SOLVED and status not in _STOPPED:
+        if status not in _USABLE:
             return None, False
-        if res.x is None or len(res.x) < m:
+        x = res.x
+        if x is None or len(x) < m:
             return None, False
-        x = res.x[:m]
-        if not all(math.isfinite(v) for v in x):
-            return None, False
-        # ADMM meets the bounds only to eps_abs; the box is hard, so clip.
-        u = [min(max(v, lo), hi) for v, lo, hi in zip(x, self._lo, self._hi, strict=True)]
-        return u, status == osqp.SolverStatus.OSQP_SOLVED
+        lo, hi = self._lo, self._hi
+        u = []
+        for i in range(m):
+            v = x[i]
+            if not math.isfinite(v):
+                return None, False
+            # ADMM meets the bounds only to eps_abs; the box is hard, so clip.
+            u.append(lo[i] if v < lo[i] else hi[i] if v > hi[i] else v)
+        return u, status == _CONVERGED
 
 
-@dataclass(frozen=True)
-class _Result:
+#: What the fallback chain hands back before any array is made: u, status, OSQP iterations, slack, violation.
+_Chained = tuple[list[float], str, int, list[float], float]
+
+
+class _Result(NamedTuple):
     status: int  # osqp.SolverStatus value
     iterations: int
     x: list[float] | None
 
 
+def _flat_ego(drift: BodyRates, inp: BodyRates) -> tuple[list[float], list[tuple[float, ...]]] | None:
+    """A's rates in plain-float form (once per step), or None where they are not plain arrays."""
+    try:
+        return flat_drift(drift), flat_input(inp)
+    except (TypeError, ValueError):
+        return None
+
+
+def _row(ev: CbfEvaluation, flat_a: tuple[list[float], list[tuple[float, ...]]] | None, drift_a: BodyRates,
+         drift_b: BodyRates, input_a: BodyRates, m: int) -> tuple[float, list[float]]:
+    """(L_f h, L_g h) of one active row: plain floats, or NumPy for rates that are not plain arrays."""
+    try:
+        if flat_a is None:
+            raise TypeError("rates of A are not plain arrays")
+        lf, lg = lie_derivatives_flat(ev, flat_a[0], flat_drift(drift_b), flat_a[1])
+    except (TypeError, ValueError, AttributeError):
+        lf, lg_arr = lie_derivatives(ev, drift_a, drift_b, input_a)
+        lg = lg_arr.tolist()
+    if len(lg) != m:
+        raise ValueError(f"L_g h has {len(lg)} entries, the controller has m = {m} inputs")
+    return lf, lg
+
+
+def _pack_rows(gn: list[list[float]], bn: list[float], k: int, m: int) -> tuple[list[float], list[float]]:
+    """The CBF rows as OSQP sees them: l of the k row slots (−inf for unused ones) and the u-column values
+    of A in CSC order (column j: G[0, j] … G[k−1, j], then its bound row's 1)."""
+    r = len(bn)
+    lo = bn + [-_INF] * (k - r) if r < k else bn
+    a: list[float] = []
+    for j in range(m):
+        a.extend([g[j] for g in gn])
+        if r < k:
+            a.extend([0.0] * (k - r))
+        a.append(1.0)
+    return lo, a
+
+
 class _Osqp:
-    """One OSQP problem, set up once; each ``solve`` updates q, l, u and the values of A, then solves.
+    """One OSQP problem, set up once; each ``solve`` updates q and, where they changed, the CBF rows of l and
+    the variable values of A (the leading ``k`` entries of l, the leading columns of A passed to ``solve``),
+    then solves. u and everything else stay as set up.
 
     The per-step path calls the solver object under ``osqp.OSQP`` directly when it is there (osqp ≥ 1.0):
     the Python wrapper's ``update``/``solve`` add ~13 µs per step (bound clipping, a derivative cache, a
@@ -526,22 +587,40 @@ class _Osqp:
     """
 
     def __init__(self, P: sp.csc_matrix, q: Array, A: sp.csc_matrix, lo: Array, hi: Array,
-                 settings: dict[str, Any]) -> None:
+                 settings: dict[str, Any], k: int, m: int) -> None:
+        self._q, self._l, self._u = np.array(q, dtype=float), np.array(lo, dtype=float), np.array(hi, float)
+        self._ax = np.array(A.data, dtype=float)
         self._prob = osqp.OSQP()
-        self._prob.setup(P, q, A, lo, hi, **settings)
+        self._prob.setup(P, self._q, A, self._l, self._u, **settings)
         low = getattr(self._prob, "_solver", None)
         needed = ("update_data_vec", "update_data_mat", "solve", "info", "solution")
         self._low = low if low is not None and all(hasattr(low, n) for n in needed) else None
+        # What OSQP holds now (the set-up values of the k CBF rows of l and of the m u-columns of A): parts
+        # equal to these are not sent again.
+        self._sent_l: list[float] = self._l[:k].tolist()
+        self._sent_a: list[float] = self._ax[:m * (k + 1)].tolist()
 
-    def solve(self, q: Array, lo: Array, hi: Array, a_x: Array) -> _Result:
+    def solve(self, q_head: list[float], l_rows: list[float], a_head: list[float]) -> _Result:
+        """Solve with q[:len(q_head)] = q_head, the CBF rows of l and the leading values of A (the lists are
+        kept as the record of what OSQP holds: the caller must not modify them afterwards)."""
+        self._q[:len(q_head)] = q_head
+        new_l = l_rows != self._sent_l
+        if new_l:
+            self._l[:len(l_rows)] = l_rows
+        new_a = a_head != self._sent_a
+        if new_a:
+            self._ax[:len(a_head)] = a_head
         low = self._low
         if low is not None:
-            low.update_data_vec(q=q, l=lo, u=hi)
-            low.update_data_mat(P_x=None, P_i=None, A_x=a_x, A_i=None)
+            if low.update_data_vec(self._q, self._l if new_l else None, None) == 0 and new_l:
+                self._sent_l = l_rows
+            if new_a and low.update_data_mat(None, None, self._ax, None) == 0:
+                self._sent_a = a_head
             low.solve()
             info, x = low.info, low.solution.x
             return _Result(int(info.status_val), int(info.iter), None if x is None else x.tolist())
-        self._prob.update(q=q, l=lo, u=hi, Ax=a_x)
+        self._prob.update(q=self._q, l=self._l, u=self._u, Ax=self._ax)
+        self._sent_l, self._sent_a = l_rows, a_head
         res = self._prob.solve(raise_error=False)
         x = None if res.x is None else res.x.tolist()
         return _Result(int(res.info.status_val), int(res.info.iter), x)
@@ -586,22 +665,47 @@ def _refine(ur: list[float], W: Array, gn: list[list[float]], bn: list[float], l
 
 
 def _dot(a: list[float], b: list[float]) -> float:
-    return sum(x * y for x, y in zip(a, b, strict=True))
+    n = len(a)
+    if len(b) != n:
+        raise ValueError(f"cannot contract lengths {n} and {len(b)}")
+    if n == 2:  # m = 2 (the unicycle): same sum, without the loop
+        return a[0] * b[0] + a[1] * b[1]
+    s = 0.0
+    for i in range(n):
+        s += a[i] * b[i]
+    return s
 
 
 def _violation(u: list[float], gn: list[list[float]], bn: list[float], lo: list[float],
                hi: list[float]) -> float:
     """Largest violation of the normalised rows and the box at u (input units); ≤ 0 means feasible."""
     worst = -math.inf
-    for x, a, b in zip(u, lo, hi, strict=True):
-        worst = max(worst, a - x, x - b)
-    for g, b in zip(gn, bn, strict=True):
-        worst = max(worst, b - _dot(g, u))
+    for i, x in enumerate(u):
+        d = lo[i] - x
+        if d > worst:
+            worst = d
+        d = x - hi[i]
+        if d > worst:
+            worst = d
+    d = _row_violation(u, gn, bn)
+    return d if d > worst else worst
+
+
+def _row_violation(u: list[float], gn: list[list[float]], bn: list[float]) -> float:
+    """Largest violation of the normalised rows at u (input units), −inf without rows."""
+    worst = -math.inf
+    for i, g in enumerate(gn):
+        d = bn[i] - _dot(g, u)
+        if d > worst:
+            worst = d
     return worst
 
 
 def _as_list(v: Sequence[float] | Array, m: int) -> list[float]:
-    out = np.asarray(v, dtype=float).ravel().tolist()
+    if type(v) is np.ndarray and v.ndim == 1 and v.dtype == np.float64:
+        out = v.tolist()  # the per-step case, without the conversions below
+    else:
+        out = np.asarray(v, dtype=float).ravel().tolist()
     if len(out) != m:
         raise ValueError(f"expected an input vector of length {m}, got {len(out)}")
     return out

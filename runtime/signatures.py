@@ -27,6 +27,11 @@ DRIVERS: dict[str, tuple[type, list]] = {
     # 3D pipeline (projection, hull, α*, chain rule) in one call on a dp3d_args struct (codegen/csrc/dp3d.h)
     "dp3d_call": (I, [P]),
     "dp3d_args_size": (I, []),
+    # 2D pipeline (world vertices, exact d_min, α0, α̇0, trigger, seg2d) in one call on a dp2d_args struct
+    # (codegen/csrc/dp2d.h); int poly_distance2d(a, na, b, nb, out) is its exact polygon distance alone
+    "dp2d_call": (I, [P]),
+    "dp2d_args_size": (I, []),
+    "poly_distance2d": (I, [P, I, P, I, P]),
     "manifest_hash": (C.c_char_p, []),
     "sizeof_casadi_int": (I, []),
     "sizeof_casadi_real": (I, []),

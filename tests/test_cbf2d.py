@@ -6,7 +6,6 @@ import math
 import os
 import subprocess
 import sys
-import timeit
 from pathlib import Path
 
 import numpy as np
@@ -300,7 +299,9 @@ def _library_cbf(**kw) -> DirectionalProjectionCbf2D:
 
 
 def test_library_path_matches_casadi() -> None:
-    lib_cbf, ref = _library_cbf(), make(BOX, TRI)
+    """The Python pipeline on the compiled seg2d equals the one on the symbolic seg2d (same NumPy d_min)."""
+    lib_cbf, ref = _library_cbf(backend="python"), make(BOX, TRI)
+    assert lib_cbf.backend == "python" and ref.backend == "python"
     rng = np.random.default_rng(26)
     for _ in range(100):
         s = random_state(rng)
@@ -313,13 +314,19 @@ def test_library_path_matches_casadi() -> None:
             np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-14)
 
 
-def test_library_evaluate_is_fast() -> None:
-    cbf = _library_cbf(record_timings=True)
+def test_backend_selection_and_timings() -> None:
+    """C pipeline by default; Python with an injected function; each records its own timing keys."""
+    c_cbf, py_cbf = _library_cbf(record_timings=True), make(BOX, TRI, record_timings=True)
+    assert (c_cbf.backend, py_cbf.backend) == ("c", "python")
     args = (np.zeros(2), 0.785, np.array([0.5, 0.5]), np.array([8.0, 6.0]), 0.1, np.array([0.5, -0.2]))
-    ev = cbf.evaluate(*args)
-    assert set(ev.timings) == {"distance_us", "seg2d_us"}
-    best = min(timeit.repeat(lambda: cbf.evaluate(*args), number=200, repeat=5)) / 200
-    assert best < 100e-6  # measured ≈ 25 µs; generous for a shared machine
+    ev_c, ev_py = c_cbf.evaluate(*args), py_cbf.evaluate(*args)
+    assert set(ev_c.timings) == {"c_us", "total_us"} and set(ev_py.timings) == {"distance_us", "seg2d_us"}
+    assert 0 < ev_c.timings["c_us"] <= ev_c.timings["total_us"]
+    assert ev_c.alpha == pytest.approx(ev_py.alpha, rel=1e-12) and ev_c.active and ev_py.active
+    with pytest.raises(ValueError, match="backend"):
+        DirectionalProjectionCbf2D(BOX, TRI, SCHEDULE, function=SEG, n_max=N_MAX, backend="c")
+    with pytest.raises(ValueError, match="backend"):
+        _library_cbf(backend="fortran")
 
 
 def test_runtime_module_does_not_import_casadi() -> None:

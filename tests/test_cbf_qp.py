@@ -3,6 +3,7 @@ switching on a fixed sparsity, the fallback chain and its statuses, typed errors
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 import os
@@ -308,3 +309,122 @@ def test_controller_imports_without_casadi() -> None:
     env = dict(os.environ, PYTHONPATH=str(REPO_ROOT))
     proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env)
     assert proc.returncode == 0 and "OK" in proc.stdout, proc.stdout + proc.stderr
+
+
+class _SpySolver:
+    """Records which data the controller sends to OSQP's solver object, then forwards the calls."""
+
+    def __init__(self, low) -> None:
+        self.low, self.calls = low, []
+
+    def update_data_vec(self, q, l, u):
+        self.calls.append(("vec", l is not None, u is not None))
+        return self.low.update_data_vec(q, l, u)
+
+    def update_data_mat(self, p_x, p_i, a_x, a_i):
+        self.calls.append(("mat",))
+        return self.low.update_data_mat(p_x, p_i, a_x, a_i)
+
+    def solve(self):
+        return self.low.solve()
+
+    @property
+    def info(self):
+        return self.low.info
+
+    @property
+    def solution(self):
+        return self.low.solution
+
+
+def test_osqp_receives_only_changed_data() -> None:
+    """q every solve; the CBF rows of l and the values of A only when they change; u never (constant)."""
+    W = np.diag([1.0, 3.0])
+    ctrl = CbfQpController(LO, HI, weights=[1.0, 3.0], max_constraints=2)
+    spy = _SpySolver(ctrl._hard._low)
+    ctrl._hard._low = spy
+    G = [[1.0, 0.5], [0.2, -1.0]]
+
+    def run(u_ref, b, active):
+        sol = ctrl.solve(u_ref, [0.0, 0.0], -np.asarray(b), G, active)
+        on = np.asarray(active)
+        ref = reference_qp(np.asarray(u_ref), W, np.asarray(G)[on], np.asarray(b)[on], LO, HI)
+        np.testing.assert_allclose(sol.u, ref, atol=2e-5)
+        calls, spy.calls = spy.calls, []
+        return calls
+
+    off = [False, False]
+    assert run([3.0, 0.0], [0.0, 0.0], off) == [("vec", False, False)]  # rows as set up: only q
+    assert run([3.2, 0.1], [0.0, 0.0], off) == [("vec", False, False)]
+    assert run([0.0, 0.0], [0.5, 0.0], [True, False]) == [("vec", True, False), ("mat",)]
+    assert run([0.1, 0.0], [0.5, 0.0], [True, False]) == [("vec", False, False)]  # same row: A, l kept
+    assert run([0.1, 0.0], [0.6, 0.0], [True, False]) == [("vec", True, False)]  # new bound only
+    assert run([0.0, 0.0], [0.5, 0.4], [True, True]) == [("vec", True, False), ("mat",)]
+    assert run([3.0, 0.0], [0.0, 0.0], off) == [("vec", True, False), ("mat",)]  # rows cleared again
+
+
+def test_step_records_do_not_share_buffers() -> None:
+    ga = gradient(pos=(0.3, -0.2), orient=(0.5,), vel=(1.2, 0.4))
+    drift = BodyRates(np.array([0.7, 0.7]), np.zeros(1), np.zeros(2))
+    inp = BodyRates(np.zeros((2, 2)), np.array([[1.0, 0.0]]), np.array([[-0.5, 0.7], [0.5, 0.7]]))
+    ctrl = CbfQpController(LO, HI, max_constraints=1)
+    first = ctrl.step_evaluations([0.0, 1.5], [evaluation(0.05, grad_a=ga)], drift, [drift], inp)
+    kept = {f.name: np.copy(getattr(first, f.name)) for f in dataclasses.fields(first)
+            if isinstance(getattr(first, f.name), np.ndarray)}
+    second = ctrl.step_evaluations([0.4, -1.0], [evaluation(-0.2, grad_a=ga)], drift, [drift], inp)
+    for name, value in kept.items():
+        np.testing.assert_array_equal(getattr(first, name), value, err_msg=name)
+    assert not np.shares_memory(first.u, second.u) and second.h[0] == -0.2
+    # Every field is set, with its documented shape (the record is built without __init__).
+    assert {f.name for f in dataclasses.fields(first)} <= set(vars(first))
+    assert first.lg.shape == (1, 2) and first.active.dtype == bool and first.u_ref.tolist() == [0.0, 1.5]
+    assert dataclasses.replace(first, status="x").status == "x"
+
+
+def _listed(r: BodyRates) -> BodyRates:
+    return BodyRates(*(np.asarray(x).tolist() for x in vars(r).values()))
+
+
+def _random_rates(rng, d: int, o: int, m: int) -> tuple[BodyRates, BodyRates]:
+    drift = BodyRates(rng.normal(size=d), rng.normal(size=o), rng.normal(size=d))
+    inp = BodyRates(rng.normal(size=(d, m)), rng.normal(size=(o, m)), rng.normal(size=(d, m)))
+    return drift, inp
+
+
+@pytest.mark.parametrize("d,o,m", [(2, 1, 2), (3, 3, 7), (3, 3, 1)], ids=["2d-unicycle", "3d-arm", "m=1"])
+def test_lie_derivatives_plain_floats_match_numpy(d, o, m) -> None:
+    """lie_derivatives (plain floats) against the NumPy contraction of eq. 40, and its fallbacks."""
+    rng = np.random.default_rng(8)
+    for _ in range(50):
+        ga = BodyGradient(rng.normal(size=d), rng.normal(size=o), rng.normal(size=d))
+        gb = BodyGradient(rng.normal(size=d), rng.normal(size=o), rng.normal(size=d))
+        ev = CbfEvaluation(h=0.1, alpha=1.1, alpha0=1.0, alpha0_dot=rng.normal(), d_min=1.0, active=True,
+                           grad_a=ga, grad_b=gb)
+        drift_a, input_a = _random_rates(rng, d, o, m)
+        drift_b, _ = _random_rates(rng, d, o, m)
+        lf, lg = lie_derivatives(ev, drift_a, drift_b, input_a)
+        grads = (*vars(ga).values(), *vars(gb).values())
+        drifts = (*vars(drift_a).values(), *vars(drift_b).values())
+        want_lf = sum(g @ r for g, r in zip(grads, drifts, strict=True)) - ev.alpha0_dot
+        want_lg = sum(g @ r for g, r in zip(vars(ga).values(), vars(input_a).values(), strict=True))
+        assert isinstance(lf, float) and lg.shape == (m,)
+        assert lf == pytest.approx(want_lf, rel=1e-13, abs=1e-13)
+        np.testing.assert_allclose(lg, want_lg, rtol=1e-13, atol=1e-13)
+        # Rates given as (nested) lists instead of arrays give the same result.
+        lf2, lg2 = lie_derivatives(ev, _listed(drift_a), drift_b, _listed(input_a))
+        assert lf2 == pytest.approx(lf, rel=1e-13, abs=1e-13)
+        np.testing.assert_allclose(lg2, lg, rtol=1e-13, atol=1e-13)
+    short = BodyRates(np.zeros(d + 1), np.zeros(o), np.zeros(d))  # does not contract with the gradient
+    with pytest.raises(ValueError):
+        lie_derivatives(ev, short, drift_b, input_a)
+
+
+def test_lie_derivatives_accept_list_gradients() -> None:
+    """Gradients given as lists (not arrays) take the NumPy path, as before the plain-float path existed."""
+    ev = CbfEvaluation(h=0.1, alpha=1.1, alpha0=1.0, alpha0_dot=0.2, d_min=1.0, active=True,
+                       grad_a=BodyGradient([0.3, -0.2], [0.5], [1.2, 0.4]), grad_b=gradient(pos=(0.1, 0.0)))
+    drift = BodyRates(np.array([0.7, 0.7]), np.zeros(1), np.zeros(2))
+    inp = BodyRates(np.zeros((2, 2)), np.array([[1.0, 0.0]]), np.array([[-0.5, 0.7], [0.5, 0.7]]))
+    lf, lg = lie_derivatives(ev, drift, drift, inp)
+    assert lf == pytest.approx(0.3 * 0.7 - 0.2 * 0.7 + 0.1 * 0.7 - 0.2)
+    np.testing.assert_allclose(lg, [0.5 - 1.2 * 0.5 + 0.4 * 0.5, 1.2 * 0.7 + 0.4 * 0.7])

@@ -12,6 +12,8 @@ import pytest
 
 from runtime.polygon2d import rectangle
 from sims.mobile.__main__ import main
+from sims.mobile.bench import bench_controller
+from sims.mobile.bench import main as bench_main
 from sims.mobile.metrics import H_TOL, _activations, compute_metrics
 from sims.mobile.progress import ProgressBar
 from sims.mobile.scenario import DEFAULT_SCENARIO, load_scenario
@@ -165,3 +167,13 @@ def test_scenario_validation(tmp_path) -> None:
     bad.write_text(json.dumps(raw))
     with pytest.raises(ValueError, match="dt"):
         load_scenario(bad)
+
+
+def test_bench_controller_reports_timing_and_outcome(capsys) -> None:
+    r = bench_controller(duration=0.5)
+    assert r["steps"] == 50 and r["duration_s"] == 0.5 and r["wall_time_s"] > 0
+    for key in ("barrier", "qp", "total"):
+        assert set(r["timing_us"][key]) >= {"p50", "p90", "p99", "max", "mean"}
+    assert r["collided"] is False and r["qp_failures"] == 0 and sum(r["statuses"].values()) == 50
+    assert bench_main(["--duration", "0.2", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["steps"] == 20
