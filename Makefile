@@ -38,9 +38,10 @@ build: $(LIB)  ## compile generated/ into build/libdpcbf.so (gcc -O3 -fPIC)
 test: $(LIB)  ## run the test suite
 	$(PY) -m pytest -q
 
-sim: $(LIB)  ## run both scenarios, write figures and metrics.json under out/
+sim: $(LIB)  ## run the scenarios (with/without CBF, and a stress case), write figures + metrics under out/
 	$(PY) -m sims.mobile --out $(OUT)/mobile/cbf
 	$(PY) -m sims.mobile --no-cbf --out $(OUT)/mobile/nocbf
+	$(PY) -m sims.mobile --scenario sims/mobile/headon.json --out $(OUT)/mobile/headon_stress
 	$(PY) -m sims.summary $(OUT)
 
 bench: $(LIB)  ## benchmarks: writes out/bench/bench.json and a table
