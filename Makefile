@@ -42,6 +42,8 @@ sim: $(LIB)  ## run the scenarios (with/without CBF, and a stress case), write f
 	$(PY) -m sims.mobile --out $(OUT)/mobile/cbf
 	$(PY) -m sims.mobile --no-cbf --out $(OUT)/mobile/nocbf
 	$(PY) -m sims.mobile --scenario sims/mobile/headon.json --out $(OUT)/mobile/headon_stress
+	$(PY) -m sims.franka --out $(OUT)/franka/cbf
+	$(PY) -m sims.franka --no-cbf --out $(OUT)/franka/nocbf
 	$(PY) -m sims.summary $(OUT)
 
 bench: $(LIB)  ## benchmarks: writes out/bench/bench.json and a table

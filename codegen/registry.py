@@ -12,6 +12,7 @@ MODULES: tuple[str, ...] = (
     "codegen.min_scaling",
     "codegen.projection2d",
     "codegen.projection3d",
+    "codegen.franka",
 )
 
 

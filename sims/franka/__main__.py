@@ -1,0 +1,54 @@
+"""``python -m sims.franka [--no-cbf] [--scenario FILE] [--out DIR] [--duration S]``
+
+Runs Simulation 2 (paper section VI-B) and writes into DIR (default ``out/franka/cbf`` or
+``out/franka/nocbf``): ``fig5_scene.png`` (arm, block and cube at t = 0 and 1.2 s, top view of the block
+path and of the reference arc), ``fig6_barrier.png`` (h and d_min over time) and ``metrics.json``.
+Exit status 0 on a completed run, whatever the outcome; the outcome is in ``metrics.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from sims.franka.scenario import DEFAULT_SCENARIO, load_scenario
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m sims.franka", description=__doc__.split("\n\n")[0])
+    p.add_argument("--no-cbf", action="store_true", help="apply the nominal controller only")
+    p.add_argument("--scenario", type=Path, default=DEFAULT_SCENARIO, help="scenario JSON file")
+    p.add_argument("--out", type=Path, default=None, help="output folder")
+    p.add_argument("--duration", type=float, default=None, help="override the scenario duration [s]")
+    args = p.parse_args(argv)
+
+    # Imported here so that --help works without the compiled library or matplotlib.
+    from sims.franka.metrics import compute_metrics
+    from sims.franka.plots import figure_barrier, figure_scene
+    from sims.franka.simulate import simulate
+
+    use_cbf = not args.no_cbf
+    out = args.out or Path("out/franka") / ("cbf" if use_cbf else "nocbf")
+    out.mkdir(parents=True, exist_ok=True)
+    sc = load_scenario(args.scenario, duration=args.duration)
+    res = simulate(sc, use_cbf=use_cbf)
+    metrics = compute_metrics(sc, res, scenario_path=str(args.scenario))
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    written = [out / "metrics.json", figure_scene(sc, res, out / "fig5_scene.png"),
+               figure_barrier(sc, res, out / "fig6_barrier.png")]
+    t = metrics["timing_us"]["total"]
+    min_h = metrics["min_h"]["cube"]
+    print(f"{'CBF' if use_cbf else 'no CBF'}: collided={metrics['collided']} "
+          f"min_distance={metrics['min_distance']['cube']:.4f} m "
+          f"min_h={'n/a' if min_h is None else f'{min_h:.4f}'} tracking_rms={metrics['tracking_rms']:.4f} m "
+          f"qp_failures={metrics['qp_failures']} step p50={t.get('p50', 0):.0f} us "
+          f"wall={metrics['wall_time_s']:.2f} s")
+    for w in written:
+        print(f"wrote {w}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

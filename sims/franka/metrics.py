@@ -1,0 +1,123 @@
+"""Metrics of one Simulation 2 run, written to ``metrics.json``.
+
+Definitions (units in the key names or below):
+
+Per-obstacle values are keyed by the obstacle's name (``cube``), as in Simulation 1 (``sims.summary``).
+
+* ``collided``: the referee (coal signed distance between the block and the cube, from Pinocchio's forward
+  kinematics) is ≤ 0 at some sample; ``collisions`` counts contact episodes, ``contact_steps``,
+  ``first_contact_time`` [s] and ``max_penetration`` [m] detail them. ``min_distance``: min of that
+  distance over all samples [m].
+* ``min_h``: min of h = α* − α0 (eq. 36) over the steps where the constraint is imposed (``active``);
+  ``null`` if never. Not redefined: activations that begin with h < 0 are listed in ``negative_activations``
+  with the time until h ≥ 0 again; ``min_h_after_recovery`` is the min over active steps excluding those
+  recoveries (from activation until h first reaches −H_TOL).
+* ``tracking_rms``: RMS distance of the block centre from the arc reference x_d(t) over all samples [m]
+  (``max_tracking_error``, ``final_tracking_error`` likewise).
+* ``qp_failures``: steps where the hard CBF-QP did not deliver (``relaxed`` or ``brake`` status).
+* ``timing_us``: percentiles of the per-step controller time [µs]: ``barrier`` (DP-CBF evaluation, incl.
+  the finite-difference gradient where the latch of ``sims.franka.trigger`` imposes the constraint),
+  ``qp`` (QP logic incl. OSQP), ``model`` (generated Franka terms), ``total`` (whole controller step);
+  plant, referee and logging excluded.
+* ``max_torque_ratio``: max over steps of the commanded |τ*_i| / effort limit_i (URDF); ``saturated_steps``:
+  steps where the plant clipped τ* to the limits (there the CBF row did not hold exactly).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from runtime.cbf_qp import STATUS_BRAKE, STATUS_RELAXED
+from sims.franka.scenario import Scenario
+from sims.franka.simulate import SimResult
+
+H_TOL = 1e-6  # h ≥ −H_TOL counts as satisfied
+OBSTACLE = "cube"
+
+
+def _percentiles(x_s: np.ndarray) -> dict[str, float]:
+    us = 1e6 * np.asarray(x_s)
+    if us.size == 0:
+        return {}
+    p = np.percentile(us, [50, 90, 99])
+    return {"p50": float(p[0]), "p90": float(p[1]), "p99": float(p[2]), "max": float(us.max()),
+            "mean": float(us.mean())}
+
+
+def activations(t: np.ndarray, h: np.ndarray, active: np.ndarray) -> list[dict[str, Any]]:
+    """Activation intervals that start with h < −H_TOL and how h recovers (``recovered_after_s``)."""
+    out: list[dict[str, Any]] = []
+    starts = np.flatnonzero(active & ~np.r_[False, active[:-1]])
+    for s in starts:
+        if h[s] >= -H_TOL:
+            continue
+        e = s
+        while e + 1 < active.size and active[e + 1]:
+            e += 1
+        seg = h[s:e + 1]
+        ok = np.flatnonzero(seg >= -H_TOL)
+        out.append({"t_start": float(t[s]), "h_start": float(h[s]), "min_h": float(seg.min()),
+                    "t_end": float(t[e]),
+                    "recovered_after_s": float(t[s + ok[0]] - t[s]) if ok.size else None})
+    return out
+
+
+def recovery_mask(h: np.ndarray, active: np.ndarray) -> np.ndarray:
+    """Active steps from an activation with h < −H_TOL until h first reaches −H_TOL."""
+    mask = np.zeros_like(active)
+    starts = np.flatnonzero(active & ~np.r_[False, active[:-1]])
+    for s in starts:
+        k = s
+        while k < active.size and active[k] and h[k] < -H_TOL:
+            mask[k] = True
+            k += 1
+    return mask
+
+
+def compute_metrics(sc: Scenario, r: SimResult, scenario_path: str = "") -> dict[str, Any]:
+    """All metrics of a run (module docstring) as a JSON-ready dict."""
+    n = len(r.status)
+    err = np.linalg.norm(r.block_pos - r.x_ref, axis=1)
+    contact = r.distance <= 0.0
+    act = r.active
+    rec = recovery_mask(r.h, act)
+    statuses = {s: r.status.count(s) for s in sorted(set(r.status))}
+    fails = statuses.get(STATUS_RELAXED, 0) + statuses.get(STATUS_BRAKE, 0)
+    ratio = np.abs(r.tau) / r.effort_limit
+    return {
+        "scenario": scenario_path,
+        "use_cbf": r.use_cbf,
+        "dt": sc.dt,
+        "duration": sc.duration,
+        "steps": n,
+        "collided": bool(contact.any()),
+        "collisions": int(np.count_nonzero(contact & ~np.r_[False, contact[:-1]])),
+        "contact_steps": int(contact.sum()),
+        "first_contact_time": float(r.t[int(np.argmax(contact))]) if contact.any() else None,
+        "max_penetration": float(max(0.0, -r.distance.min())),
+        "min_distance": {OBSTACLE: float(r.distance.min())},
+        "t_min_distance": float(r.t[int(r.distance.argmin())]),
+        "min_h": {OBSTACLE: float(r.h[act].min()) if act.any() else None},
+        "min_h_after_recovery": float(r.h[act & ~rec].min()) if (act & ~rec).any() else None,
+        "active_steps": int(act.sum()),
+        "latched_steps": int(r.latched.sum()),
+        "activations": int(np.count_nonzero(act & ~np.r_[False, act[:-1]])),
+        "negative_h_active_steps": int((act & (r.h < -H_TOL)).sum()),
+        "negative_activations": activations(r.t[:n], r.h, act),
+        "fading_steps": int(r.fading.sum()),
+        "tracking_rms": float(np.sqrt(np.mean(err * err))),
+        "max_tracking_error": float(err.max()),
+        "final_tracking_error": float(err[-1]),
+        "qp_failures": int(fails),
+        "statuses": statuses,
+        "max_violation": float(r.violation.max(initial=0.0)),
+        "osqp_iterations": {"total": int(r.iterations.sum()), "max": int(r.iterations.max(initial=0))},
+        "max_torque_ratio": float(ratio.max()),
+        "saturated_steps": int(r.saturated.sum()),
+        "max_wrench_correction": float(np.abs(r.wrench - r.wrench_ref).max()),
+        "timing_us": {"barrier": _percentiles(r.barrier_time), "qp": _percentiles(r.qp_time),
+                      "model": _percentiles(r.model_time), "total": _percentiles(r.total_time)},
+        "wall_time_s": r.wall_time,
+    }
