@@ -14,11 +14,12 @@ from runtime.polygon2d import rectangle
 from sims.mobile.__main__ import main
 from sims.mobile.bench import bench_controller
 from sims.mobile.bench import main as bench_main
-from sims.mobile.metrics import H_TOL, _activations, compute_metrics
+from sims.mobile.metrics import compute_metrics
 from sims.mobile.progress import ProgressBar
 from sims.mobile.scenario import DEFAULT_SCENARIO, load_scenario
 from sims.mobile.simulate import simulate
 from sims.mobile.world import World
+from sims.run_metrics import H_TOL, activations
 
 # Regression values of the shipped scenario (sims/mobile/scenario.json), with tolerances that allow for
 # floating-point and OSQP differences across platforms, not for behaviour changes.
@@ -56,7 +57,7 @@ def test_cbf_run_keeps_h_nonnegative_where_active(with_cbf) -> None:
     for j in range(2):
         act = with_cbf.active[:, j]
         # No activation of the shipped scenario begins with h < 0 (metrics.json: negative_activations).
-        assert not _activations(with_cbf.t[:-1], with_cbf.h[:, j], act)
+        assert not activations(with_cbf.t[:-1], with_cbf.h[:, j], act)
         assert with_cbf.h[act, j].min() >= -H_TOL
     assert with_cbf.violation.max() <= 1e-5  # eq. 41 held at every step, no relaxation
     assert set(with_cbf.status) <= {"optimal", "reference_feasible"}
@@ -134,7 +135,7 @@ def test_activation_report() -> None:
     t = np.arange(10) * 0.1
     act = np.array([0, 1, 1, 1, 0, 1, 1, 0, 1, 1], bool)
     h = np.array([0, -0.2, -0.1, 0.05, 0, 0.3, 0.2, 0, -0.4, -0.3])
-    rep = _activations(t, h, act)
+    rep = activations(t, h, act)
     assert [r["t_start"] for r in rep] == [pytest.approx(0.1), pytest.approx(0.8)]
     assert rep[0]["recovered_after_s"] == pytest.approx(0.2) and rep[0]["min_h"] == -0.2
     assert rep[1]["recovered_after_s"] is None

@@ -32,36 +32,9 @@ import numpy as np
 from runtime.cbf_qp import STATUS_BRAKE, STATUS_RELAXED
 from sims.franka.scenario import Scenario
 from sims.franka.simulate import SimResult
+from sims.run_metrics import H_TOL, activations, percentiles_us
 
-H_TOL = 1e-6  # h ≥ −H_TOL counts as satisfied
 OBSTACLE = "cube"
-
-
-def _percentiles(x_s: np.ndarray) -> dict[str, float]:
-    us = 1e6 * np.asarray(x_s)
-    if us.size == 0:
-        return {}
-    p = np.percentile(us, [50, 90, 99])
-    return {"p50": float(p[0]), "p90": float(p[1]), "p99": float(p[2]), "max": float(us.max()),
-            "mean": float(us.mean())}
-
-
-def activations(t: np.ndarray, h: np.ndarray, active: np.ndarray) -> list[dict[str, Any]]:
-    """Activation intervals that start with h < −H_TOL and how h recovers (``recovered_after_s``)."""
-    out: list[dict[str, Any]] = []
-    starts = np.flatnonzero(active & ~np.r_[False, active[:-1]])
-    for s in starts:
-        if h[s] >= -H_TOL:
-            continue
-        e = s
-        while e + 1 < active.size and active[e + 1]:
-            e += 1
-        seg = h[s:e + 1]
-        ok = np.flatnonzero(seg >= -H_TOL)
-        out.append({"t_start": float(t[s]), "h_start": float(h[s]), "min_h": float(seg.min()),
-                    "t_end": float(t[e]),
-                    "recovered_after_s": float(t[s + ok[0]] - t[s]) if ok.size else None})
-    return out
 
 
 def recovery_mask(h: np.ndarray, active: np.ndarray) -> np.ndarray:
@@ -117,7 +90,7 @@ def compute_metrics(sc: Scenario, r: SimResult, scenario_path: str = "") -> dict
         "max_torque_ratio": float(ratio.max()),
         "saturated_steps": int(r.saturated.sum()),
         "max_wrench_correction": float(np.abs(r.wrench - r.wrench_ref).max()),
-        "timing_us": {"barrier": _percentiles(r.barrier_time), "qp": _percentiles(r.qp_time),
-                      "model": _percentiles(r.model_time), "total": _percentiles(r.total_time)},
+        "timing_us": {"barrier": percentiles_us(r.barrier_time), "qp": percentiles_us(r.qp_time),
+                      "model": percentiles_us(r.model_time), "total": percentiles_us(r.total_time)},
         "wall_time_s": r.wall_time,
     }

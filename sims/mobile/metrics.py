@@ -24,37 +24,7 @@ import numpy as np
 from runtime.cbf_qp import STATUS_BRAKE, STATUS_RELAXED
 from sims.mobile.scenario import Scenario
 from sims.mobile.simulate import SimResult
-
-H_TOL = 1e-6  # h ≥ −H_TOL counts as satisfied (float round-off of α − α0)
-
-
-def _percentiles(x_s: np.ndarray) -> dict[str, float]:
-    us = 1e6 * np.asarray(x_s)
-    if us.size == 0:
-        return {}
-    p = np.percentile(us, [50, 90, 99])
-    return {"p50": float(p[0]), "p90": float(p[1]), "p99": float(p[2]), "max": float(us.max()),
-            "mean": float(us.mean())}
-
-
-def _activations(t: np.ndarray, h: np.ndarray, active: np.ndarray) -> list[dict[str, Any]]:
-    """Activation intervals of one constraint that start with h < −H_TOL, and how h recovers."""
-    out: list[dict[str, Any]] = []
-    starts = np.flatnonzero(active & ~np.r_[False, active[:-1]])
-    for s in starts:
-        if h[s] >= -H_TOL:
-            continue
-        e = s
-        while e + 1 < active.size and active[e + 1]:
-            e += 1
-        seg = h[s:e + 1]
-        ok = np.flatnonzero(seg >= -H_TOL)
-        out.append({
-            "t_start": float(t[s]), "h_start": float(h[s]), "min_h": float(seg.min()),
-            "t_end": float(t[e]),
-            "recovered_after_s": float(t[s + ok[0]] - t[s]) if ok.size else None,
-        })
-    return out
+from sims.run_metrics import H_TOL, activations, percentiles_us
 
 
 def compute_metrics(sc: Scenario, r: SimResult, scenario_path: str = "") -> dict[str, Any]:
@@ -74,7 +44,7 @@ def compute_metrics(sc: Scenario, r: SimResult, scenario_path: str = "") -> dict
             "active_steps": int(act.sum()),
             "activations": int(np.count_nonzero(act & ~np.r_[False, act[:-1]])),
             "negative_h_active_steps": int(neg.sum()),
-            "negative_activations": _activations(tt, r.h[:, j], act),
+            "negative_activations": activations(tt, r.h[:, j], act),
             "contact_episodes": int(r.contact_episodes[j]),
             "contact_steps": int(r.contact[:, j].sum()),
             "first_contact_time": (float(r.t[int(np.argmax(r.contact[:, j]))])
@@ -99,8 +69,8 @@ def compute_metrics(sc: Scenario, r: SimResult, scenario_path: str = "") -> dict
         "max_cbf_violation": float(r.violation.max(initial=0.0)),  # of eq. 41 at the applied u [1/s]
         "statuses": statuses,
         "osqp_iterations": {"total": int(r.iterations.sum()), "max": int(r.iterations.max(initial=0))},
-        "timing_us": {"barrier": _percentiles(r.barrier_time), "qp": _percentiles(r.qp_time),
-                      "total": _percentiles(r.total_time)},
+        "timing_us": {"barrier": percentiles_us(r.barrier_time), "qp": percentiles_us(r.qp_time),
+                      "total": percentiles_us(r.total_time)},
         "wall_time_s": r.wall_time,
         "obstacles": per,
     }
