@@ -38,7 +38,7 @@ build: $(LIB)  ## compile generated/ into build/libdpcbf.so (gcc -O3 -fPIC)
 test: $(LIB)  ## run the test suite
 	$(PY) -m pytest -q
 
-sim: $(LIB)  ## run the scenarios (with/without CBF, and a stress case), write figures + metrics under out/
+sim: $(LIB)  ## Simulations 1 and 2 with/without the CBF (+ a stress case): figures, metrics.json under out/
 	$(PY) -m sims.mobile --out $(OUT)/mobile/cbf
 	$(PY) -m sims.mobile --no-cbf --out $(OUT)/mobile/nocbf
 	$(PY) -m sims.mobile --scenario sims/mobile/headon.json --out $(OUT)/mobile/headon_stress
