@@ -33,7 +33,6 @@ typedef int (*cfun)(const casadi_real **, casadi_real **, casadi_int *, casadi_r
 
 typedef struct {
     cfun merit, kkt, sens, env;
-    int nth_a, nth_b;
     const double *tha, *auxa, *thb, *auxb;
     double kappa;
     double ell; /* length scale of the pair [m], for unit-consistent residuals */
@@ -42,7 +41,6 @@ typedef struct {
     casadi_real *res[DPCBF_WORK_RES + 1];
     casadi_int iw[DPCBF_WORK_IW + 1];
     casadi_real w[DPCBF_WORK_W + 1];
-    int n_eval;
 } Ctx;
 
 typedef struct { double fa, fb, ga[2], gb[2], r[3], j[9]; } KktEval;
@@ -56,7 +54,6 @@ static void eval_merit(Ctx *c, const double *z, double *fa, double *fb) {
     c->arg[0] = z; c->arg[1] = c->prepa; c->arg[2] = c->prepb; c->arg[3] = &c->kappa;
     c->res[0] = fa; c->res[1] = fb;
     c->merit(c->arg, c->res, c->iw, c->w, 0);
-    c->n_eval++;
 }
 
 static void eval_kkt(Ctx *c, const double *z, double lam, KktEval *e) {
@@ -64,7 +61,6 @@ static void eval_kkt(Ctx *c, const double *z, double lam, KktEval *e) {
     c->res[0] = e->r; c->res[1] = e->j; c->res[2] = &e->fa; c->res[3] = &e->fb; c->res[4] = e->ga;
     c->res[5] = e->gb;
     c->kkt(c->arg, c->res, c->iw, c->w, 0);
-    c->n_eval++;
 }
 
 static double kkt_norm(const Ctx *c, const KktEval *e) {
@@ -328,7 +324,7 @@ int dpcbf_min_scaling_pp(const double *va, int na, const double *vb, int nb, dou
     dpcbf_shift_poly(&pa, o); dpcbf_shift_poly(&pb, o);
     double prepa[DPCBF_NPREP], prepb[DPCBF_NPREP];
     dpcbf_poly_constants(&pa, prepa); dpcbf_poly_constants(&pb, prepb);
-    Ctx c = {dpcbf_pp_merit, dpcbf_pp_kkt, dpcbf_pp_sens, dpcbf_pp_envelope, 2 * NMAX, 2 * NMAX,
+    Ctx c = {dpcbf_pp_merit, dpcbf_pp_kkt, dpcbf_pp_sens, dpcbf_pp_envelope,
              pa.th, pa.mask, pb.th, pb.mask, kappa, pair_scale(pa.center, pb.center, pa.radius, pb.radius),
              prepa, prepb};
     KktEval e;
@@ -359,7 +355,7 @@ int dpcbf_min_scaling_pe(const double *va, int na, const double *ell_b, double k
     memcpy(eb, ell_b, sizeof eb); eb[0] -= o[0]; eb[1] -= o[1]; cb[0] -= o[0]; cb[1] -= o[1];
     double prepa[DPCBF_NPREP];
     dpcbf_poly_constants(&pa, prepa);
-    Ctx c = {dpcbf_pe_merit, dpcbf_pe_kkt, dpcbf_pe_sens, dpcbf_pe_envelope, 2 * NMAX, 5,
+    Ctx c = {dpcbf_pe_merit, dpcbf_pe_kkt, dpcbf_pe_sens, dpcbf_pe_envelope,
              pa.th, pa.mask, eb, &ELL_AUX, kappa, pair_scale(pa.center, cb, pa.radius, rb), prepa, eb};
     KktEval e;
     int st = solve(&c, pa.center, cb, local_warm(warm, o, wb), max_iter, tol, out, &e);
@@ -389,7 +385,7 @@ int dpcbf_min_scaling_ee(const double *ell_a, const double *ell_b, double kappa,
     memcpy(ea, ell_a, sizeof ea); memcpy(eb, ell_b, sizeof eb);
     ea[0] -= o[0]; ea[1] -= o[1]; eb[0] -= o[0]; eb[1] -= o[1];
     ca[0] -= o[0]; ca[1] -= o[1]; cb[0] -= o[0]; cb[1] -= o[1];
-    Ctx c = {dpcbf_ee_merit, dpcbf_ee_kkt, dpcbf_ee_sens, dpcbf_ee_envelope, 5, 5,
+    Ctx c = {dpcbf_ee_merit, dpcbf_ee_kkt, dpcbf_ee_sens, dpcbf_ee_envelope,
              ea, &ELL_AUX, eb, &ELL_AUX, kappa, pair_scale(ca, cb, ra, rb), ea, eb};
     KktEval e;
     int st = solve(&c, ca, cb, local_warm(warm, o, wb), max_iter, tol, out, &e);
@@ -432,7 +428,7 @@ int dpcbf_min_scaling_pp_kkt_sensitivity(const double *va, int na, const double 
     if ((code = dpcbf_prep_polygon(vb, nb, &pb))) return -20 - code;
     double o[2] = {0.5 * (pa.center[0] + pb.center[0]), 0.5 * (pa.center[1] + pb.center[1])};
     dpcbf_shift_poly(&pa, o); dpcbf_shift_poly(&pb, o);
-    Ctx c = {dpcbf_pp_merit, dpcbf_pp_kkt, dpcbf_pp_sens, dpcbf_pp_envelope, 2 * NMAX, 2 * NMAX,
+    Ctx c = {dpcbf_pp_merit, dpcbf_pp_kkt, dpcbf_pp_sens, dpcbf_pp_envelope,
              pa.th, pa.mask, pb.th, pb.mask, kappa, 1.0, NULL, NULL};
     double out[4] = {0, zl[0] - o[0], zl[1] - o[1], zl[2]};
     double ga[2 * NMAX], gb[2 * NMAX], dza[4 * NMAX], dzb[4 * NMAX];

@@ -163,7 +163,6 @@ class MinScalingSolver:
         self._dzb = np.zeros((2, n, 2))
         self._ea = np.zeros(5)
         self._eb = np.zeros(5)
-        self._pp = self.lib.driver("min_scaling_pp")
         self._pe = self.lib.driver("min_scaling_pe")
         self._ee = self.lib.driver("min_scaling_ee")
         self._kkt = self.lib.driver("min_scaling_pp_kkt_sensitivity")

@@ -33,7 +33,6 @@ typedef int (*cfun)(const casadi_real **, casadi_real **, casadi_int *, casadi_r
 
 typedef struct {
     cfun merit, kkt, sens, env;
-    int nth_a, nth_b;
     const double *tha, *auxa, *thb, *auxb;
     double kappa;
     double ell; /* length scale of the pair [m], for unit-consistent residuals */
@@ -42,7 +41,6 @@ typedef struct {
     casadi_real *res[@MODEL_UPPER@_WORK_RES + 1];
     casadi_int iw[@MODEL_UPPER@_WORK_IW + 1];
     casadi_real w[@MODEL_UPPER@_WORK_W + 1];
-    int n_eval;
 } Ctx;
 
 typedef struct { double fa, fb, ga[2], gb[2], r[3], j[9]; } KktEval;
@@ -56,7 +54,6 @@ static void eval_merit(Ctx *c, const double *z, double *fa, double *fb) {
     c->arg[0] = z; c->arg[1] = c->prepa; c->arg[2] = c->prepb; c->arg[3] = &c->kappa;
     c->res[0] = fa; c->res[1] = fb;
     c->merit(c->arg, c->res, c->iw, c->w, 0);
-    c->n_eval++;
 }
 
 static void eval_kkt(Ctx *c, const double *z, double lam, KktEval *e) {
@@ -64,7 +61,6 @@ static void eval_kkt(Ctx *c, const double *z, double lam, KktEval *e) {
     c->res[0] = e->r; c->res[1] = e->j; c->res[2] = &e->fa; c->res[3] = &e->fb; c->res[4] = e->ga;
     c->res[5] = e->gb;
     c->kkt(c->arg, c->res, c->iw, c->w, 0);
-    c->n_eval++;
 }
 
 static double kkt_norm(const Ctx *c, const KktEval *e) {
@@ -328,7 +324,7 @@ int @MODEL@_min_scaling_pp(const double *va, int na, const double *vb, int nb, d
     @MODEL@_shift_poly(&pa, o); @MODEL@_shift_poly(&pb, o);
     double prepa[@MODEL_UPPER@_NPREP], prepb[@MODEL_UPPER@_NPREP];
     @MODEL@_poly_constants(&pa, prepa); @MODEL@_poly_constants(&pb, prepb);
-    Ctx c = {@MODEL@_pp_merit, @MODEL@_pp_kkt, @MODEL@_pp_sens, @MODEL@_pp_envelope, 2 * NMAX, 2 * NMAX,
+    Ctx c = {@MODEL@_pp_merit, @MODEL@_pp_kkt, @MODEL@_pp_sens, @MODEL@_pp_envelope,
              pa.th, pa.mask, pb.th, pb.mask, kappa, pair_scale(pa.center, pb.center, pa.radius, pb.radius),
              prepa, prepb};
     KktEval e;
@@ -359,7 +355,7 @@ int @MODEL@_min_scaling_pe(const double *va, int na, const double *ell_b, double
     memcpy(eb, ell_b, sizeof eb); eb[0] -= o[0]; eb[1] -= o[1]; cb[0] -= o[0]; cb[1] -= o[1];
     double prepa[@MODEL_UPPER@_NPREP];
     @MODEL@_poly_constants(&pa, prepa);
-    Ctx c = {@MODEL@_pe_merit, @MODEL@_pe_kkt, @MODEL@_pe_sens, @MODEL@_pe_envelope, 2 * NMAX, 5,
+    Ctx c = {@MODEL@_pe_merit, @MODEL@_pe_kkt, @MODEL@_pe_sens, @MODEL@_pe_envelope,
              pa.th, pa.mask, eb, &ELL_AUX, kappa, pair_scale(pa.center, cb, pa.radius, rb), prepa, eb};
     KktEval e;
     int st = solve(&c, pa.center, cb, local_warm(warm, o, wb), max_iter, tol, out, &e);
@@ -389,7 +385,7 @@ int @MODEL@_min_scaling_ee(const double *ell_a, const double *ell_b, double kapp
     memcpy(ea, ell_a, sizeof ea); memcpy(eb, ell_b, sizeof eb);
     ea[0] -= o[0]; ea[1] -= o[1]; eb[0] -= o[0]; eb[1] -= o[1];
     ca[0] -= o[0]; ca[1] -= o[1]; cb[0] -= o[0]; cb[1] -= o[1];
-    Ctx c = {@MODEL@_ee_merit, @MODEL@_ee_kkt, @MODEL@_ee_sens, @MODEL@_ee_envelope, 5, 5,
+    Ctx c = {@MODEL@_ee_merit, @MODEL@_ee_kkt, @MODEL@_ee_sens, @MODEL@_ee_envelope,
              ea, &ELL_AUX, eb, &ELL_AUX, kappa, pair_scale(ca, cb, ra, rb), ea, eb};
     KktEval e;
     int st = solve(&c, ca, cb, local_warm(warm, o, wb), max_iter, tol, out, &e);
@@ -432,7 +428,7 @@ int @MODEL@_min_scaling_pp_kkt_sensitivity(const double *va, int na, const doubl
     if ((code = @MODEL@_prep_polygon(vb, nb, &pb))) return -20 - code;
     double o[2] = {0.5 * (pa.center[0] + pb.center[0]), 0.5 * (pa.center[1] + pb.center[1])};
     @MODEL@_shift_poly(&pa, o); @MODEL@_shift_poly(&pb, o);
-    Ctx c = {@MODEL@_pp_merit, @MODEL@_pp_kkt, @MODEL@_pp_sens, @MODEL@_pp_envelope, 2 * NMAX, 2 * NMAX,
+    Ctx c = {@MODEL@_pp_merit, @MODEL@_pp_kkt, @MODEL@_pp_sens, @MODEL@_pp_envelope,
              pa.th, pa.mask, pb.th, pb.mask, kappa, 1.0, NULL, NULL};
     double out[4] = {0, zl[0] - o[0], zl[1] - o[1], zl[2]};
     double ga[2 * NMAX], gb[2 * NMAX], dza[4 * NMAX], dzb[4 * NMAX];
