@@ -12,6 +12,7 @@ from __future__ import annotations
 import ctypes as C
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -123,12 +124,13 @@ def _ellipse(e: ArrayLike, which: str) -> Array:
     return arr
 
 
-def _raise_input(status: int, shapes: dict[str, int], kappa: float) -> None:
+def _raise_input(status: int, shapes: dict[str, int], kappa: float, pair: int | None = None) -> None:
     if status == -1:
         raise InvalidParameterError("kappa must be positive and finite", kappa=kappa)
     which = "A" if status > -20 else "B"
     code = -status - (10 if which == "A" else 20)
-    raise shape_error(code, f"shape {which}", n_vertices=shapes.get(which))
+    where = f"shape {which}" if pair is None else f"pair {pair}, shape {which}"
+    raise shape_error(code, where, n_vertices=shapes.get(which))
 
 
 class MinScalingSolver:
@@ -240,6 +242,12 @@ class MinScalingSolver:
             self._dzb.reshape(-1)[: 4 * nb].reshape(2, nb, 2).copy() if dz else None,
         )
 
+    def batch(
+        self, verts_a: Sequence[ArrayLike], verts_b: Sequence[ArrayLike], kappa: float = 20.0
+    ) -> MinScalingBatch:
+        """α* and gradients for many polygon pairs in one C call (cold starts), e.g. all obstacles at once."""
+        return _batch(self, verts_a, verts_b, kappa)
+
     def kkt_sensitivity(
         self, verts_a: ArrayLike, verts_b: ArrayLike, kappa: float, z: ArrayLike, lam: float
     ) -> tuple[Array, Array, Array, Array]:
@@ -292,6 +300,61 @@ class MinScalingSolver:
             _raise_input(st, {}, 1.0)
         ga, gb = self._ga.reshape(-1)[:5].copy(), self._gb.reshape(-1)[:5].copy()
         return self._result(st, t, ga, gb, None, None)
+
+
+@dataclass(slots=True)
+class MinScalingBatch:
+    """Results of :meth:`MinScalingSolver.batch` for n pairs (one C call).
+
+    Attributes
+    ----------
+    alpha, lam : (n,) arrays
+    z : (n, 2) array [m]
+    converged : (n,) bool array
+    iterations : (n,) int array
+    grad_a, grad_b : lists of (N_i, 2) / (M_i, 2) arrays, dα*/d vertices (zeros where not converged)
+    solve_time : float
+        Wall time of the C call for all pairs [s].
+    """
+
+    alpha: Array
+    z: Array
+    lam: Array
+    converged: NDArray[np.bool_]
+    iterations: NDArray[np.int64]
+    grad_a: list[Array]
+    grad_b: list[Array]
+    solve_time: float
+
+
+def _batch(solver: MinScalingSolver, verts_a: Sequence[ArrayLike], verts_b: Sequence[ArrayLike],
+           kappa: float) -> MinScalingBatch:
+    n, nm = len(verts_a), solver.n_max
+    if len(verts_b) != n:
+        raise GeometryError("verts_a and verts_b must hold the same number of polygons",
+                            n_a=n, n_b=len(verts_b))
+    va, vb = np.zeros((n, nm, 2)), np.zeros((n, nm, 2))
+    na, nb = np.zeros(n, dtype=np.int32), np.zeros(n, dtype=np.int32)
+    for i in range(n):
+        na[i] = solver._load_polygon(va[i], verts_a[i], f"A[{i}]")
+        nb[i] = solver._load_polygon(vb[i], verts_b[i], f"B[{i}]")
+    out, status = np.zeros((n, 7)), np.zeros(n, dtype=np.int32)
+    ga, gb = np.zeros((n, nm, 2)), np.zeros((n, nm, 2))
+    t0 = time.perf_counter()
+    solver.lib.driver("min_scaling_pp_batch")(
+        n, va.ctypes.data, na.ctypes.data, 2 * nm, vb.ctypes.data, nb.ctypes.data, 2 * nm, kappa,
+        solver.max_iter, solver.tol, out.ctypes.data, status.ctypes.data, ga.ctypes.data, gb.ctypes.data)
+    t = time.perf_counter() - t0
+    bad = np.flatnonzero(status < 0)
+    if bad.size:
+        i = int(bad[0])
+        _raise_input(int(status[i]), {"A": int(na[i]), "B": int(nb[i])}, kappa, pair=i)
+    ok = status == 0
+    return MinScalingBatch(
+        alpha=out[:, 0].copy(), z=out[:, 1:3].copy(), lam=out[:, 3].copy(), converged=ok,
+        iterations=out[:, 4].astype(np.int64), grad_a=[ga[i, : na[i]] * ok[i] for i in range(n)],
+        grad_b=[gb[i, : nb[i]] * ok[i] for i in range(n)], solve_time=t,
+    )
 
 
 _default: MinScalingSolver | None = None

@@ -237,3 +237,22 @@ def test_never_nan_on_extreme_but_valid_input(solver) -> None:
             r = solver.polygons(a + off, b + off, kappa)
             assert r.converged and np.isfinite(r.alpha)
             assert np.all(np.isfinite(r.grad_a)) and np.all(np.isfinite(r.grad_b))
+
+
+def test_batch_equals_single_calls(solver) -> None:
+    rng = np.random.default_rng(12)
+    pairs = [random_pair(rng) for _ in range(40)]
+    res = solver.batch([a for a, _ in pairs], [b for _, b in pairs], 15.0)
+    assert res.converged.all()
+    for i, (a, b) in enumerate(pairs):
+        one = solver.polygons(a, b, 15.0)
+        assert res.alpha[i] == one.alpha and res.iterations[i] == one.iterations
+        np.testing.assert_array_equal(res.grad_a[i], one.grad_a)
+        np.testing.assert_array_equal(res.grad_b[i], one.grad_b)
+
+
+def test_batch_names_the_bad_pair(solver) -> None:
+    good = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
+    bad = np.array([[0.0, 0.0], [2.0, 0.0], [0.5, 0.5], [0.0, 2.0]])
+    with pytest.raises(NonConvexPolygonError, match="pair 1, shape B"):
+        solver.batch([good, good], [good + 3, bad + 3])
