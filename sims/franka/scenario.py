@@ -16,6 +16,7 @@ import numpy as np
 
 from runtime.barrier import Alpha0Schedule, Array
 from sims.franka.trigger import TRIGGERS
+from sims.validate import nonnegative, positive, vector
 
 DEFAULT_SCENARIO = Path(__file__).with_name("scenario.json")
 #: Vertices of the largest projection of a box (a hexagon): δ = ln(6)/κ by default (eq. 22).
@@ -104,33 +105,11 @@ class Scenario:
         return np.r_[np.full(3, self.force_max), np.full(3, self.moment_max)]
 
 
-def _positive(name: str, x: Any) -> float:
-    x = float(x)
-    if not (x > 0 and math.isfinite(x)):
-        raise ValueError(f"scenario: {name} must be positive and finite, got {x!r}")
-    return x
-
-
-def _nonnegative(name: str, x: Any) -> float:
-    x = float(x)
-    if not (x >= 0 and math.isfinite(x)):
-        raise ValueError(f"scenario: {name} must be non-negative and finite, got {x!r}")
-    return x
-
-
-def _vec(name: str, x: Any, n: int, positive: bool = False) -> Array:
-    a = np.array(x, dtype=float)
-    if a.shape != (n,) or not np.all(np.isfinite(a)) or (positive and np.any(a <= 0)):
-        kind = "finite positive" if positive else "finite"
-        raise ValueError(f"scenario: {name} must be {n} {kind} numbers, got {x!r}")
-    return a
-
-
 def load_scenario(path: Path | str = DEFAULT_SCENARIO, *, duration: float | None = None) -> Scenario:
     """Read and validate a scenario file; ``duration`` [s] overrides the file's value."""
     raw = json.loads(Path(path).read_text())
     task, cbf, qp = raw["task"], raw["cbf"], raw["qp"]
-    kappa = _positive("cbf.kappa", cbf["kappa"])
+    kappa = positive("cbf.kappa", cbf["kappa"])
     delta = math.log(HEXAGON) / kappa if cbf.get("delta") is None else float(cbf["delta"])
     trigger = str(cbf.get("trigger", "centroid"))
     if trigger not in TRIGGERS:
@@ -139,34 +118,34 @@ def load_scenario(path: Path | str = DEFAULT_SCENARIO, *, duration: float | None
     if rate not in ("analytic", "finite_difference"):
         raise ValueError(f"scenario: cbf.alpha0_rate must be 'analytic' or 'finite_difference', got {rate!r}")
     return Scenario(
-        dt=_positive("dt", raw["dt"]),
-        duration=_positive("duration", raw["duration"] if duration is None else duration),
-        q0=np.radians(_vec("robot.q0_deg", raw["robot"]["q0_deg"], 7)),
-        block_size=_vec("block.size", raw["block"]["size"], 3, positive=True),
-        obstacle_size=_vec("obstacle.size", raw["obstacle"]["size"], 3, positive=True),
-        obstacle_position=_vec("obstacle.position", raw["obstacle"]["position"], 3),
-        radius=_positive("task.radius", task["radius"]),
+        dt=positive("dt", raw["dt"]),
+        duration=positive("duration", raw["duration"] if duration is None else duration),
+        q0=np.radians(vector("robot.q0_deg", raw["robot"]["q0_deg"], 7)),
+        block_size=vector("block.size", raw["block"]["size"], 3, positive=True),
+        obstacle_size=vector("obstacle.size", raw["obstacle"]["size"], 3, positive=True),
+        obstacle_position=vector("obstacle.position", raw["obstacle"]["position"], 3),
+        radius=positive("task.radius", task["radius"]),
         sweep=math.radians(float(task["sweep_deg"])),
-        move_time=_positive("task.move_time", task["move_time"]),
-        clik_gain=_positive("task.clik_gain", task["clik_gain"]),
-        posture_gain=_positive("task.posture_gain", task["posture_gain"]),
-        k1=_positive("task.k1", task["k1"]),
-        k2=_positive("task.k2", task["k2"]),
+        move_time=positive("task.move_time", task["move_time"]),
+        clik_gain=positive("task.clik_gain", task["clik_gain"]),
+        posture_gain=positive("task.posture_gain", task["posture_gain"]),
+        k1=positive("task.k1", task["k1"]),
+        k2=positive("task.k2", task["k2"]),
         kappa=kappa,
-        gamma=_positive("cbf.gamma", cbf["gamma"]),
-        h_margin=_nonnegative("cbf.h_margin", cbf.get("h_margin", 0.0)),
-        v_floor=_positive("cbf.v_floor", cbf["v_floor"]),
-        hull_tol=_positive("cbf.hull_tol", cbf["hull_tol"]),
+        gamma=positive("cbf.gamma", cbf["gamma"]),
+        h_margin=nonnegative("cbf.h_margin", cbf.get("h_margin", 0.0)),
+        v_floor=positive("cbf.v_floor", cbf["v_floor"]),
+        hull_tol=positive("cbf.hull_tol", cbf["hull_tol"]),
         trigger=trigger,
         release_cosine=float(cbf.get("release_cosine", 0.0)),
-        release_speed=_nonnegative("cbf.release_speed", cbf.get("release_speed", 0.0)),
+        release_speed=nonnegative("cbf.release_speed", cbf.get("release_speed", 0.0)),
         alpha0_rate=rate,
-        alpha0=Alpha0Schedule(tau=_positive("cbf.tau", cbf["tau"]), delta=delta),
-        force_max=_positive("qp.force_max", qp["force_max"]),
-        moment_max=_positive("qp.moment_max", qp["moment_max"]),
-        weights=_vec("qp.weights", qp["weights"], 6, positive=True),
-        fade_time=_nonnegative("qp.fade_time", qp["fade_time"]),
-        slack_linear=_positive("qp.slack_linear", qp["slack_linear"]),
-        slack_quadratic=_positive("qp.slack_quadratic", qp["slack_quadratic"]),
+        alpha0=Alpha0Schedule(tau=positive("cbf.tau", cbf["tau"]), delta=delta),
+        force_max=positive("qp.force_max", qp["force_max"]),
+        moment_max=positive("qp.moment_max", qp["moment_max"]),
+        weights=vector("qp.weights", qp["weights"], 6, positive=True),
+        fade_time=nonnegative("qp.fade_time", qp["fade_time"]),
+        slack_linear=positive("qp.slack_linear", qp["slack_linear"]),
+        slack_quadratic=positive("qp.slack_quadratic", qp["slack_quadratic"]),
         raw=raw,
     )

@@ -18,6 +18,7 @@ from runtime.barrier import Alpha0Schedule, Array
 from runtime.polygon2d import rectangle
 from sims.mobile.nominal import LineTracker
 from sims.mobile.obstacles import CircularArcMotion
+from sims.validate import positive
 
 DEFAULT_SCENARIO = Path(__file__).with_name("scenario.json")
 
@@ -59,35 +60,28 @@ class Scenario:
         return int(round(self.duration / self.dt))
 
 
-def _positive(name: str, x: Any) -> float:
-    x = float(x)
-    if not (x > 0 and math.isfinite(x)):
-        raise ValueError(f"scenario: {name} must be positive and finite, got {x!r}")
-    return x
-
-
 def load_scenario(path: Path | str = DEFAULT_SCENARIO, *, duration: float | None = None) -> Scenario:
     """Read and validate a scenario file; ``duration`` [s] overrides the file's value."""
     raw = json.loads(Path(path).read_text())
     r, task, cbf, qp = raw["robot"], raw["task"], raw["cbf"], raw["qp"]
-    dt = _positive("dt", raw["dt"])
-    dur = _positive("duration", raw["duration"] if duration is None else duration)
+    dt = positive("dt", raw["dt"])
+    dur = positive("duration", raw["duration"] if duration is None else duration)
     robot_state0 = np.array([*map(float, r["position"]), math.radians(float(r["heading_deg"])),
                              float(r["speed"])])
     tracker = LineTracker(
         origin=(float(task["origin"][0]), float(task["origin"][1])),
         line_heading=math.radians(float(task["heading_deg"])),
-        v_des=_positive("task.v_des", task["v_des"]),
-        lookahead=_positive("task.lookahead", task["lookahead"]),
-        k_heading=_positive("task.k_heading", task["k_heading"]),
-        k_speed=_positive("task.k_speed", task["k_speed"]),
-        k_brake=_positive("task.k_brake", task["k_brake"]),
+        v_des=positive("task.v_des", task["v_des"]),
+        lookahead=positive("task.lookahead", task["lookahead"]),
+        k_heading=positive("task.k_heading", task["k_heading"]),
+        k_speed=positive("task.k_speed", task["k_speed"]),
+        k_brake=positive("task.k_brake", task["k_brake"]),
     )
     obstacles = tuple(
         Obstacle(
             name=str(o["name"]),
-            shape=rectangle(_positive("obstacle length", o["length"]),
-                            _positive("obstacle width", o["width"])),
+            shape=rectangle(positive("obstacle length", o["length"]),
+                            positive("obstacle width", o["width"])),
             motion=CircularArcMotion(p0=(float(o["position"][0]), float(o["position"][1])),
                                      v0=(float(o["velocity"][0]), float(o["velocity"][1])),
                                      omega=float(o.get("omega", 0.0))),
@@ -101,19 +95,19 @@ def load_scenario(path: Path | str = DEFAULT_SCENARIO, *, duration: float | None
     return Scenario(
         dt=dt,
         duration=dur,
-        robot_shape=rectangle(_positive("robot length", r["length"]), _positive("robot width", r["width"])),
+        robot_shape=rectangle(positive("robot length", r["length"]), positive("robot width", r["width"])),
         robot_state0=robot_state0,
         tracker=tracker,
         obstacles=obstacles,
-        alpha0=Alpha0Schedule(tau=_positive("cbf.tau", cbf["tau"]), delta=float(cbf["delta"])),
-        gamma=_positive("cbf.gamma", cbf["gamma"]),
-        v_floor=_positive("cbf.v_floor", cbf["v_floor"]),
-        smoothing=_positive("cbf.smoothing", cbf["smoothing"]),
+        alpha0=Alpha0Schedule(tau=positive("cbf.tau", cbf["tau"]), delta=float(cbf["delta"])),
+        gamma=positive("cbf.gamma", cbf["gamma"]),
+        v_floor=positive("cbf.v_floor", cbf["v_floor"]),
+        smoothing=positive("cbf.smoothing", cbf["smoothing"]),
         alpha0_rate=str(cbf.get("alpha0_rate", "analytic")),
         u_min=u_min,
         u_max=u_max,
         weights=np.array(qp["weights"], dtype=float),
-        slack_linear=_positive("qp.slack_linear", qp["slack_linear"]),
-        slack_quadratic=_positive("qp.slack_quadratic", qp["slack_quadratic"]),
+        slack_linear=positive("qp.slack_linear", qp["slack_linear"]),
+        slack_quadratic=positive("qp.slack_quadratic", qp["slack_quadratic"]),
         raw=raw,
     )
