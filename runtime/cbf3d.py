@@ -94,6 +94,10 @@ class DirectionalProjectionCbf3D:
         ``gjk`` (coal distance, α0 and α̇0) and ``total`` (including building the records).
     library : Library, optional
         Defaults to :func:`runtime.library.load_library`.
+    gradients : {"when_active", "always"}
+        ``"always"`` returns the analytic gradients whenever |v_rel| ≥ ``v_floor``, also where the eq. 36
+        trigger is off, for callers that impose the constraint by a rule of their own (e.g. a latch on a
+        shrinking distance, as Simulation 2 does); ``active`` still reports eq. 36.
 
     Notes
     -----
@@ -115,6 +119,7 @@ class DirectionalProjectionCbf3D:
         warm_start: bool = True,
         record_timings: bool = False,
         library: Library | None = None,
+        gradients: Literal["when_active", "always"] = "when_active",
     ) -> None:
         if not (kappa > 0 and math.isfinite(kappa)):
             raise InvalidParameterError("kappa must be positive and finite", kappa=kappa)
@@ -125,6 +130,11 @@ class DirectionalProjectionCbf3D:
                                         alpha0_rate=alpha0_rate)
         if not (fd_dt > 0 and math.isfinite(fd_dt)):
             raise InvalidParameterError("fd_dt must be positive and finite", fd_dt=fd_dt)
+        if gradients not in ("when_active", "always"):
+            raise InvalidParameterError("gradients must be 'when_active' or 'always'", gradients=gradients)
+        # "always": analytic gradients whenever |v_rel| ≥ v_floor, also where eq. 36 is off (for callers that
+        # impose the constraint by a rule of their own, e.g. a latch); ``active`` still reports eq. 36.
+        self.always_gradients = gradients == "always"
         self.lib = library or load_library()
         for which, s in (("A", shape_a), ("B", shape_b)):
             if s.n_vertices > self.lib.k_max:
@@ -205,7 +215,8 @@ class DirectionalProjectionCbf3D:
             active = (xb - xa) * vx + (yb - ya) * vy + (zb - za) * vz <= 0.0  # eq. 36 trigger
             args = self._args
             args.warm = self._warm_ptr if self._have_warm else None
-            args.grad = self._grad_ptr if active else None  # inactive: α* for monitoring only
+            want_grad = active or self.always_gradients
+            args.grad = self._grad_ptr if want_grad else None  # inactive: α* for monitoring only
             st = self._fn(self._args_ptr)
             if st != 0:
                 self._have_warm = False
@@ -226,7 +237,7 @@ class DirectionalProjectionCbf3D:
             # A solution on the λ boundary (projected centres (nearly) coincide: head-on approach,
             # α* ≲ ln(N)/κ) or from the dual fallback is a poor Newton start: the next solve starts cold.
             self._have_warm = not (int(out[6]) & _FLAG_NO_WARM)
-        return self._result(float(out[0]), a0, a0dot, d_min, active, self._grad if active else None,
+        return self._result(float(out[0]), a0, a0dot, d_min, active, self._grad if want_grad else None,
                             t0, t1, t2)
 
     def _alpha0(self, vel_a: ArrayLike, vel_b: ArrayLike, omega_a: ArrayLike | None,

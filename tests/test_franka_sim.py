@@ -20,7 +20,7 @@ from sims.franka.metrics import compute_metrics, recovery_mask
 from sims.franka.reference import joint_reference
 from sims.franka.scenario import load_scenario
 from sims.franka.simulate import simulate
-from sims.franka.trigger import distance_rate, extended_trigger, with_fd_gradient
+from sims.franka.trigger import distance_rate, extended_trigger
 from sims.franka.world import PandaPlant, Referee
 from sims.run_metrics import H_TOL, activations
 
@@ -132,25 +132,43 @@ def test_without_the_alpha0_margin_the_block_touches(scenario, model, reference)
     assert r.distance.min() <= 0.0
 
 
-def test_fd_gradient_matches_the_analytic_gradient(scenario) -> None:
+def _fd_gradient_a(cbf, pa, ra, va, w, pb, vb) -> np.ndarray:
+    """∂α*/∂(r_A, ω_A, v_A) by central differences; rotations perturbed in W, R ← exp([±s e_i]×) R."""
+    def alpha(p, r, v) -> float:
+        return cbf.evaluate(p, r, v, pb, np.eye(3), vb, omega_a=w).alpha
+
+    s, hv, e = 1e-6, 1e-6 * float(np.linalg.norm(va - vb)), np.eye(3)
+    g = np.zeros(9)
+    for i in range(3):
+        g[i] = (alpha(pa + s * e[i], ra, va) - alpha(pa - s * e[i], ra, va)) / (2 * s)
+        g[3 + i] = (alpha(pa, exp_so3(s * e[i]) @ ra, va) - alpha(pa, exp_so3(-s * e[i]) @ ra, va)) / (2 * s)
+        g[6 + i] = (alpha(pa, ra, va + hv * e[i]) - alpha(pa, ra, va - hv * e[i])) / (2 * hv)
+    return g
+
+
+def test_latch_gets_analytic_gradients_where_eq36_is_off(scenario) -> None:
+    """With ``gradients="always"`` the barrier returns ∂α*/∂x where eq. 36 is off, matching central
+    differences; that is what the latch imposes there."""
     a, b = ConvexPolytope.box(*scenario.block_size), ConvexPolytope.box(*scenario.obstacle_size)
-    cbf = DirectionalProjectionCbf3D(a, b, scenario.kappa, scenario.alpha0, hull_tol=scenario.hull_tol)
+    cbf = DirectionalProjectionCbf3D(a, b, scenario.kappa, scenario.alpha0, hull_tol=scenario.hull_tol,
+                                     gradients="always")
+    plain = DirectionalProjectionCbf3D(a, b, scenario.kappa, scenario.alpha0, hull_tol=scenario.hull_tol)
     rng = np.random.default_rng(3)
-    checked = 0
-    while checked < 4:
+    checked = {True: 0, False: 0}
+    while min(checked.values()) < 3:
         pa = np.array([0.33, 0.06, 0.5]) + rng.normal(0, 0.02, 3)
         ra = exp_so3(rng.normal(0, 0.3, 3)) @ np.diag([1.0, -1.0, -1.0])
-        va, w = np.array([0.05, 0.3, 0.05]) + rng.normal(0, 0.05, 3), rng.normal(0, 0.2, 3)
+        va, w = rng.normal(0, 0.3, 3), rng.normal(0, 0.2, 3)
         pb, z = scenario.obstacle_position, np.zeros(3)
         ev = cbf.evaluate(pa, ra, va, pb, np.eye(3), z, omega_a=w)
-        if not ev.active:
-            continue
-        fd = with_fd_gradient(cbf, replace(ev, active=False), pa, ra, va, w, pb, np.eye(3), z)
-        assert fd.active
-        for name in ("position", "orientation", "velocity"):
-            g, f = getattr(ev.grad_a, name), getattr(fd.grad_a, name)
-            np.testing.assert_allclose(f, g, rtol=1e-5, atol=1e-6 * max(1.0, np.abs(g).max()))
-        checked += 1
+        ref = plain.evaluate(pa, ra, va, pb, np.eye(3), z, omega_a=w)
+        assert ev.active == ref.active and ev.alpha == pytest.approx(ref.alpha, rel=1e-9)
+        if not ref.active:
+            assert not np.any(ref.grad_a.position)  # the default keeps zero gradients when inactive
+        g = np.concatenate([ev.grad_a.position, ev.grad_a.orientation, ev.grad_a.velocity])
+        fd = _fd_gradient_a(cbf, pa, ra, va, w, pb, z)
+        np.testing.assert_allclose(fd, g, rtol=1e-5, atol=1e-6 * max(1.0, np.abs(g).max()))
+        checked[bool(ev.active)] += 1
 
 
 def test_latch_rules(scenario) -> None:

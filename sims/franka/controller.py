@@ -46,7 +46,7 @@ from runtime.cbf_qp import BodyState, CbfQpController, StepRecord
 from runtime.franka import FrankaModel, FrankaTerms
 from runtime.polytope import ConvexPolytope
 from sims.franka.scenario import Scenario
-from sims.franka.trigger import centroid_cosine, distance_rate, extended_trigger, with_fd_gradient
+from sims.franka.trigger import centroid_cosine, distance_rate, extended_trigger
 
 #: Braking gain k_b [1/s] of the last fallback link (ẍ = −k_b ẋ).
 BRAKE_GAIN = 20.0
@@ -99,6 +99,7 @@ class Controller:
         self.barrier = DirectionalProjectionCbf3D(
             self.block, self.cube, sc.kappa, sc.alpha0, v_floor=sc.v_floor,
             alpha0_rate=sc.alpha0_rate, hull_tol=sc.hull_tol,  # type: ignore[arg-type]
+            gradients="always",  # the latch imposes h where eq. 36 is off: it needs ∂α*/∂x there too
         )
         self._bound = sc.wrench_max
         self.qp = CbfQpController(-self._bound, self._bound, weights=sc.weights, gamma=sc.gamma,
@@ -119,8 +120,8 @@ class Controller:
     def evaluate_barrier(self, terms: FrankaTerms) -> tuple[CbfEvaluation, bool]:
         """DP-CBF at the current block state, with the trigger of :mod:`sims.franka.trigger` applied.
 
-        Returns the evaluation (``active`` = imposed) and whether only the latch imposed it. The
-        finite-difference gradient is computed only when the CBF is applied.
+        Returns the evaluation (``active`` = imposed) and whether only the latch imposed it. The barrier is
+        built with ``gradients="always"``, so the analytic gradient is there where only the latch holds.
         """
         obs, v, w = self.obstacle, terms.twist[:3], terms.twist[3:]
         ev = self.barrier.evaluate(terms.pos, terms.rot, v, obs.position, obs.orientation, obs.velocity,
@@ -130,9 +131,7 @@ class Controller:
         extended = extended_trigger(ev, self.sc.trigger, self._imposed, cos, rate, self.sc.release_cosine,
                                     self.sc.release_speed)
         if extended:
-            ev = (with_fd_gradient(self.barrier, ev, terms.pos, terms.rot, v, w, obs.position,
-                                   obs.orientation, obs.velocity)
-                  if self.use_cbf else replace(ev, active=True))
+            ev = replace(ev, active=True)
         self._imposed = ev.active
         return ev, extended
 

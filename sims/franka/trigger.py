@@ -10,24 +10,18 @@ c = 0 it toggles every few steps, and every toggle costs h about 0.01 (the QP in
 (ḋ_min < 0, recovered from α̇0), and once imposed it is kept until the cube is being left behind in both
 senses: c > ``release_cosine`` and ḋ_min > ``release_speed`` [m/s].
 
-Gradient. ``runtime.cbf3d.DirectionalProjectionCbf3D`` returns α*, h, α0 and α̇0 outside its own trigger
-(|v_rel| above the floor) but zero gradients. Where only the latch imposes the constraint,
-∂α*/∂(r_A, ω_A, v_A) is taken here by central differences of ``evaluate`` (18 extra evaluations, steps
-below; it agrees with the runtime's analytic gradient to ~1e-7 relative where both exist, see
-``tests/test_franka_sim.py``). The obstacle is static, so B's gradient is not needed. A native option in
-the runtime (trigger on ḋ_min, analytic gradient) would make the finite differences unnecessary.
+Gradient. Where only the latch imposes the constraint, the analytic ∂α*/∂x comes from the runtime built
+with ``DirectionalProjectionCbf3D(..., gradients="always")`` (tested against central differences in
+``tests/test_franka_sim.py``).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 
 import numpy as np
 
-from runtime.barrier import Alpha0Schedule, Array, BodyGradient, CbfEvaluation
-from runtime.cbf3d import DirectionalProjectionCbf3D
-from runtime.rotation import exp_so3
+from runtime.barrier import Alpha0Schedule, Array, CbfEvaluation
 
 #: Central-difference steps: position [m], rotation [rad], velocity (relative to |v_rel|).
 STEP_POSITION = 1e-6
@@ -72,27 +66,3 @@ def extended_trigger(ev: CbfEvaluation, mode: str, was_imposed: bool, cosine: fl
     if d_rate < 0.0:
         return True
     return was_imposed and not (cosine > release_cosine and d_rate > release_speed)
-
-
-def with_fd_gradient(barrier: DirectionalProjectionCbf3D, ev: CbfEvaluation, pos_a: Array, rot_a: Array,
-                     vel_a: Array, omega_a: Array, pos_b: Array, rot_b: Array, vel_b: Array) -> CbfEvaluation:
-    """``ev`` marked active, with ∂α*/∂(r_A, ω_A, v_A) by central differences (module docstring).
-
-    Rotations are perturbed in the world frame, R ← exp([±s e_i]×) R (the runtime's convention). Returns
-    ``ev`` unchanged if a perturbed state has no α* (speed at the floor).
-    """
-    def alpha(p: Array, r: Array, v: Array) -> float:
-        return barrier.evaluate(p, r, v, pos_b, rot_b, vel_b, omega_a=omega_a).alpha
-
-    hv = STEP_VELOCITY_REL * float(np.linalg.norm(vel_a - vel_b))
-    g = np.zeros(9)
-    for i in range(3):
-        e = _E[i]
-        g[i] = (alpha(pos_a + STEP_POSITION * e, rot_a, vel_a)
-                - alpha(pos_a - STEP_POSITION * e, rot_a, vel_a)) / (2 * STEP_POSITION)
-        g[3 + i] = (alpha(pos_a, exp_so3(STEP_ROTATION * e) @ rot_a, vel_a)
-                    - alpha(pos_a, exp_so3(-STEP_ROTATION * e) @ rot_a, vel_a)) / (2 * STEP_ROTATION)
-        g[6 + i] = (alpha(pos_a, rot_a, vel_a + hv * e) - alpha(pos_a, rot_a, vel_a - hv * e)) / (2 * hv)
-    if not np.all(np.isfinite(g)):
-        return ev
-    return replace(ev, active=True, grad_a=BodyGradient(g[0:3], g[3:6], g[6:9]))
