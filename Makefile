@@ -42,6 +42,7 @@ sim: $(LIB)  ## Simulations 1 and 2 with/without the CBF (+ a stress case): figu
 	$(PY) -m sims.mobile --out $(OUT)/mobile/cbf
 	$(PY) -m sims.mobile --no-cbf --out $(OUT)/mobile/nocbf
 	$(PY) -m sims.mobile --scenario sims/mobile/headon.json --out $(OUT)/mobile/headon_stress
+	$(PY) -m sims.mobile --scenario sims/mobile/headon_latched.json --out $(OUT)/mobile/headon_latched
 	$(PY) -m sims.franka --out $(OUT)/franka/cbf
 	$(PY) -m sims.franka --no-cbf --out $(OUT)/franka/nocbf
 	$(PY) -m sims.summary $(OUT)

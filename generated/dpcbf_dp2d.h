@@ -51,12 +51,14 @@ int dpcbf_poly_distance2d(const double *a, int na, const double *b, int nb, doub
  *   fd_step      Delta [s] of eq. 38 (rate_mode 1)
  *   na, nb       real vertex counts, 3 <= n <= N_MAX
  *   alpha0_mode  0 schedule of eq. 37, 1 constant
- *   rate_mode    0 analytic alpha0_dot from the witness-point rigid-body velocities, 1 eq. 38 */
+ *   rate_mode    0 analytic alpha0_dot from the witness-point rigid-body velocities, 1 eq. 38
+ *   grad_mode    0 gradients only when active, 1 also where eq. 36 is off (|v_rel| >= v_floor): for callers
+ *                that impose the constraint by a rule of their own (a latch) */
 typedef struct {
     const double *va, *vb, *ma, *mb, *state;
     double *out;
     double v_floor, eps, tau, delta, alpha0_const, fd_step;
-    int na, nb, alpha0_mode, rate_mode;
+    int na, nb, alpha0_mode, rate_mode, grad_mode;
 } dpcbf_dp2d_args;
 
 /* Returns 0 or one of the DP2D codes above; out is complete on 0 and on DP2D_ALPHA_NONFINITE. */

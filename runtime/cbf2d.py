@@ -96,6 +96,9 @@ class DirectionalProjectionCbf2D:
     record_timings : bool
         Fill ``CbfEvaluation.timings`` [µs]: C pipeline ``c_us`` (the one C call) and ``total_us`` (state
         copies, call and unpacking); Python pipeline ``distance_us`` (d_min, α0, α̇0) and ``seg2d_us``.
+    gradients : {"when_active", "always"}
+        ``"always"`` returns ∂α/∂x whenever |v_rel| ≥ ``v_floor``, also where the eq. 36 trigger is off, for
+        callers that impose the constraint by a rule of their own (a latch); ``active`` still reports eq. 36.
     backend : {"c", "python"}, optional
         Pipeline of :meth:`evaluate` (module docstring). Default: ``"c"`` unless ``function`` is given or
         ``alpha0`` is not a plain :class:`Alpha0Schedule` (then ``"python"``).
@@ -120,7 +123,11 @@ class DirectionalProjectionCbf2D:
         n_max: int | None = None,
         record_timings: bool = False,
         backend: Backend | None = None,
+        gradients: Literal["when_active", "always"] = "when_active",
     ) -> None:
+        if gradients not in ("when_active", "always"):
+            raise ValueError(f"gradients must be 'when_active' or 'always', got {gradients!r}")
+        self.always_gradients = gradients == "always"
         for name, val in (("v_floor", v_floor), ("smoothing", smoothing), ("fd_step", fd_step)):
             if not (val > 0 and math.isfinite(val)):
                 raise ProjectionError(f"{name} must be positive and finite", **{name: val})
@@ -209,6 +216,7 @@ class DirectionalProjectionCbf2D:
         a.na, a.nb = self.shape_a.shape[0], self.shape_b.shape[0]
         a.alpha0_mode = 0 if sched.constant is None else 1
         a.rate_mode = 0 if self.alpha0_rate == "analytic" else 1
+        a.grad_mode = 1 if self.always_gradients else 0
         self._args = a  # keeps the struct (and through self, the buffers) alive
         self._pipeline = fn
         self._args_ptr = C.addressof(a)
@@ -262,7 +270,7 @@ class DirectionalProjectionCbf2D:
         if st:
             self._raise(st)
         h, alpha, alpha0, alpha0_dot, d_min, active = self._out_head.tolist()
-        g = self._out_grad.copy()  # zero when inactive (the C pipeline clears it)
+        g = self._out_grad.copy()  # zero when inactive unless gradients="always" (the C pipeline clears it)
         timings = {"c_us": 1e6 * (t2 - t1), "total_us": 1e6 * (time.perf_counter() - t0)} if timed else {}
         # fast_record: three records per obstacle and step, every field given here (runtime.barrier).
         return fast_record(CbfEvaluation, {
@@ -324,7 +332,7 @@ class DirectionalProjectionCbf2D:
         if not math.isfinite(alpha):
             raise ProjectionError("generated seg2d returned a non-finite alpha", alpha=alpha, speed=speed)
 
-        if active:
+        if active or (self.always_gradients and speed >= self.v_floor):
             grad_a, grad_b = _body_gradient(ga), _body_gradient(gb)
         else:
             grad_a, grad_b = _zero_gradient(), _zero_gradient()
@@ -393,7 +401,7 @@ class _Dp2dArgs(C.Structure):
     _fields_ = [
         ("va", _P), ("vb", _P), ("ma", _P), ("mb", _P), ("state", _P), ("out", _P),
         ("v_floor", _D), ("eps", _D), ("tau", _D), ("delta", _D), ("alpha0_const", _D), ("fd_step", _D),
-        ("na", _I), ("nb", _I), ("alpha0_mode", _I), ("rate_mode", _I),
+        ("na", _I), ("nb", _I), ("alpha0_mode", _I), ("rate_mode", _I), ("grad_mode", _I),
     ]
 
 

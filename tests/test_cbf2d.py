@@ -334,3 +334,31 @@ def test_runtime_module_does_not_import_casadi() -> None:
     assert (
         subprocess.run([sys.executable, "-c", code], env={**os.environ, "PYTHONPATH": REPO}).returncode == 0
     )
+
+
+def test_always_gradients_where_the_trigger_is_off() -> None:
+    """gradients="always" (for a latch): ∂α/∂x where eq. 36 is off, equal in C and Python and to the
+    gradient the default returns once the same geometry is active; the default keeps zeros there."""
+    rng = np.random.default_rng(31)
+    c_always = DirectionalProjectionCbf2D(BOX, TRI, SCHEDULE, gradients="always")
+    py_always = make(BOX, TRI, gradients="always")
+    c_default = DirectionalProjectionCbf2D(BOX, TRI, SCHEDULE)
+    n = 0
+    while n < 50:
+        s = random_state(rng)
+        ev = c_always.evaluate(**s)
+        speed = float(np.linalg.norm(s["vel_b"] - s["vel_a"]))
+        if ev.active or speed < c_always.v_floor:
+            continue
+        ref = py_always.evaluate(**s)
+        for name in ("position", "orientation", "velocity"):
+            np.testing.assert_allclose(getattr(ev.grad_a, name), getattr(ref.grad_a, name),
+                                       rtol=1e-12, atol=1e-14)
+        assert np.any(ev.grad_a.position != 0)
+        assert not np.any(c_default.evaluate(**s).grad_a.position)
+        # the same relative geometry and v_rel, flipped to approach: eq. 36 on, same α gradient
+        flipped = dict(s, vel_a=-s["vel_a"], vel_b=-s["vel_b"])
+        on = c_default.evaluate(**flipped)
+        assert on.active
+        np.testing.assert_allclose(on.grad_a.position, ev.grad_a.position, rtol=1e-9, atol=1e-12)
+        n += 1

@@ -20,9 +20,9 @@ from sims.franka.metrics import compute_metrics, recovery_mask
 from sims.franka.reference import joint_reference
 from sims.franka.scenario import load_scenario
 from sims.franka.simulate import simulate
-from sims.franka.trigger import distance_rate, extended_trigger
 from sims.franka.world import PandaPlant, Referee
 from sims.run_metrics import H_TOL, activations
+from sims.trigger import distance_rate, extended_trigger
 
 # Regression values of the shipped scenario (sims/franka/scenario.json). The closed loop is sensitive to
 # round-off once the block slides along the cube (hull switches of the projections): perturbing q0 by 1e-6 rad

@@ -178,3 +178,31 @@ def test_bench_controller_reports_timing_and_outcome(capsys) -> None:
     assert r["collided"] is False and r["qp_failures"] == 0 and sum(r["statuses"].values()) == 50
     assert bench_main(["--duration", "0.2", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["steps"] == 20
+
+
+HEADON = DEFAULT_SCENARIO.parent / "headon.json"
+HEADON_LATCHED = DEFAULT_SCENARIO.parent / "headon_latched.json"
+
+
+def test_headon_stress_case_with_the_paper_trigger_collides() -> None:
+    """The documented limitation of eq. 36: the constraint switches off while the bodies pass side by side."""
+    sc = load_scenario(HEADON)
+    m = compute_metrics(sc, simulate(sc, use_cbf=True), scenario_path=str(HEADON))
+    assert sc.trigger == "centroid"
+    assert m["collided"]
+    first = m["obstacles"]["oncoming"]["negative_activations"][0]
+    assert first["h_start"] < -0.05 and first["recovered_after_s"] is not None  # h recovers before the pass
+
+
+def test_headon_stress_case_with_the_latched_trigger_is_safe() -> None:
+    sc = load_scenario(HEADON_LATCHED)
+    r = simulate(sc, use_cbf=True)
+    m = compute_metrics(sc, r, scenario_path=str(HEADON_LATCHED))
+    assert sc.trigger == "latched"
+    assert not m["collided"] and m["collisions"] == 0
+    assert m["min_distance"]["oncoming"] > 0.1
+    (act,) = m["obstacles"]["oncoming"]["negative_activations"]  # the head-on start, as without the latch
+    assert act["t_start"] == 0.0 and act["recovered_after_s"] == pytest.approx(9.5, abs=0.2)
+    j_active = r.active[:, 0]
+    recovered = r.t[: len(j_active)] >= act["t_start"] + act["recovered_after_s"]
+    assert np.all(r.h[j_active & recovered, 0] >= -H_TOL)  # h ≥ 0 wherever imposed after the recovery

@@ -192,7 +192,7 @@ int @MODEL@_dp2d_call(const @MODEL@_dp2d_args *a) {
     }
     double alpha, *grad = out + @MODEL_UPPER@_DP2D_OUT_GRAD;
     if (seg2d(a, x, vel_a, vel_b, &alpha, grad, grad + 5) != 0) return @MODEL_UPPER@_DP2D_SEG2D_STATUS;
-    if (!active) memset(grad, 0, 10 * sizeof(double));
+    if (!active && !(a->grad_mode && speed >= a->v_floor)) memset(grad, 0, 10 * sizeof(double));
 
     out[@MODEL_UPPER@_DP2D_OUT_H] = alpha - alpha0;
     out[@MODEL_UPPER@_DP2D_OUT_ALPHA] = alpha;

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from runtime.barrier import Alpha0Schedule, Array
-from sims.franka.trigger import TRIGGERS
+from sims.trigger import TRIGGERS
 from sims.validate import nonnegative, positive, vector
 
 DEFAULT_SCENARIO = Path(__file__).with_name("scenario.json")
@@ -47,7 +47,7 @@ class Scenario:
     hull_tol : float
         Relative tolerance of the projected 2D hulls (``runtime.hull``).
     trigger, release_cosine, release_speed : str, float, float
-        Where the constraint is imposed (:mod:`sims.franka.trigger`).
+        Where the constraint is imposed (:mod:`sims.trigger`).
     alpha0_rate : str
         α̇0 analytic or by eq. 38.
     alpha0 : Alpha0Schedule

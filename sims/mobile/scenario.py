@@ -47,6 +47,9 @@ class Scenario:
     gamma: float
     v_floor: float
     smoothing: float
+    trigger: str
+    release_cosine: float
+    release_speed: float
     alpha0_rate: str
     u_min: Array
     u_max: Array
@@ -58,6 +61,14 @@ class Scenario:
     @property
     def steps(self) -> int:
         return int(round(self.duration / self.dt))
+
+
+def _trigger(name: Any) -> str:
+    from sims.trigger import TRIGGERS
+
+    if name not in TRIGGERS:
+        raise ValueError(f"scenario: cbf.trigger must be one of {TRIGGERS}, got {name!r}")
+    return str(name)
 
 
 def load_scenario(path: Path | str = DEFAULT_SCENARIO, *, duration: float | None = None) -> Scenario:
@@ -103,6 +114,9 @@ def load_scenario(path: Path | str = DEFAULT_SCENARIO, *, duration: float | None
         gamma=positive("cbf.gamma", cbf["gamma"]),
         v_floor=positive("cbf.v_floor", cbf["v_floor"]),
         smoothing=positive("cbf.smoothing", cbf["smoothing"]),
+        trigger=_trigger(cbf.get("trigger", "centroid")),
+        release_cosine=float(cbf.get("release_cosine", 0.3)),
+        release_speed=float(cbf.get("release_speed", 0.01)),
         alpha0_rate=str(cbf.get("alpha0_rate", "analytic")),
         u_min=u_min,
         u_max=u_max,

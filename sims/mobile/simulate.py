@@ -30,16 +30,20 @@ from runtime.cbf_qp import BodyState, CbfQpController, ObstacleTerm
 from sims.mobile.scenario import Scenario
 from sims.mobile.unicycle import barrier_rates, body_state, rk4_step
 from sims.mobile.world import World
+from sims.trigger import LatchedBarrier
 
 STATUS_NOMINAL = "nominal"  # no CBF: clipped u_ref applied
 
-BarrierFactory = Callable[[Scenario, int], DirectionalProjectionCbf2D]
+BarrierFactory = Callable[[Scenario, int], "DirectionalProjectionCbf2D | LatchedBarrier"]
 
 
-def default_barrier(sc: Scenario, j: int) -> DirectionalProjectionCbf2D:
-    """DP-CBF between the robot and obstacle j, loading the compiled ``seg2d`` function."""
-    return DirectionalProjectionCbf2D(sc.robot_shape, sc.obstacles[j].shape, sc.alpha0, sc.v_floor,
-                                      smoothing=sc.smoothing, alpha0_rate=sc.alpha0_rate)  # type: ignore[arg-type]
+def default_barrier(sc: Scenario, j: int) -> DirectionalProjectionCbf2D | LatchedBarrier:
+    """DP-CBF between the robot and obstacle j (eq. 36 trigger, or latched: ``sims.trigger``)."""
+    latched = sc.trigger == "latched"
+    cbf = DirectionalProjectionCbf2D(sc.robot_shape, sc.obstacles[j].shape, sc.alpha0, sc.v_floor,
+                                     smoothing=sc.smoothing, alpha0_rate=sc.alpha0_rate,  # type: ignore[arg-type]
+                                     gradients="always" if latched else "when_active")
+    return LatchedBarrier(cbf, sc.alpha0, sc.release_cosine, sc.release_speed) if latched else cbf
 
 
 @dataclass

@@ -1,34 +1,33 @@
-"""Where the DP-CBF constraint is imposed: eq. 36, optionally latched (deviation), with an FD gradient.
+"""Where the DP-CBF constraint is imposed: eq. 36, optionally latched (a deviation used by both sims).
 
 Eq. 36 imposes h only while the centroids approach, c = ⟨x_rel, v_rel⟩/(|x_rel||v_rel|) ≤ 0
-(``trigger = "centroid"``). Measured in Simulation 2 (see ``sims/franka/scenario.json`` notes): for the
+(``trigger = "centroid"``). Measured in Simulation 1's head-on stress case (``sims/mobile/headon.json``: the
+bodies pass side by side 0.2 m apart, the constraint switches off, contact follows) and in Simulation 2
+(see ``sims/franka/scenario.json`` notes): for the
 elongated block passing alongside the cube the centroids separate while d_min still shrinks, so the
 constraint switches off with the nominal law pulling the block back onto the arc (inside the cube); near
 c = 0 it toggles every few steps, and every toggle costs h about 0.01 (the QP input jumps back to F_ref).
 
 ``trigger = "latched"`` (deviation): the constraint is imposed where eq. 36 holds, or where d_min decreases
 (ḋ_min < 0, recovered from α̇0), and once imposed it is kept until the cube is being left behind in both
-senses: c > ``release_cosine`` and ḋ_min > ``release_speed`` [m/s].
+senses: c > ``release_cosine`` and ḋ_min > ``release_speed`` [m/s]. :class:`LatchedBarrier` wraps a 2D or
+3D barrier with this rule.
 
 Gradient. Where only the latch imposes the constraint, the analytic ∂α*/∂x comes from the runtime built
-with ``DirectionalProjectionCbf3D(..., gradients="always")`` (tested against central differences in
-``tests/test_franka_sim.py``).
+with ``gradients="always"`` (2D and 3D; tested against central differences in ``tests/test_franka_sim.py``).
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import replace
+from typing import Any
 
 import numpy as np
 
 from runtime.barrier import Alpha0Schedule, Array, CbfEvaluation
 
-#: Central-difference steps: position [m], rotation [rad], velocity (relative to |v_rel|).
-STEP_POSITION = 1e-6
-STEP_ROTATION = 1e-6
-STEP_VELOCITY_REL = 1e-6
 TRIGGERS = ("centroid", "latched")
-_E = np.eye(3)
 
 
 def centroid_cosine(pos_a: Array, vel_a: Array, pos_b: Array, vel_b: Array) -> float:
@@ -66,3 +65,34 @@ def extended_trigger(ev: CbfEvaluation, mode: str, was_imposed: bool, cosine: fl
     if d_rate < 0.0:
         return True
     return was_imposed and not (cosine > release_cosine and d_rate > release_speed)
+
+
+class LatchedBarrier:
+    """A 2D or 3D DP-CBF whose constraint is latched by :func:`extended_trigger` (deviation from eq. 36).
+
+    ``evaluate`` takes the wrapped barrier's arguments (positions and velocities of A and B at positions
+    0, 2, 3, 5, as both barriers order them) and returns its evaluation with ``active`` set where eq. 36 or
+    the latch imposes the constraint. The wrapped barrier must be built with ``gradients="always"``.
+    One instance per obstacle: it remembers whether the constraint was imposed at the previous call.
+    """
+
+    def __init__(self, barrier: Any, schedule: Alpha0Schedule, release_cosine: float,
+                 release_speed: float) -> None:
+        if not getattr(barrier, "always_gradients", False):
+            raise ValueError("the wrapped barrier must be built with gradients='always'")
+        self.barrier, self.schedule = barrier, schedule
+        self.release_cosine, self.release_speed = float(release_cosine), float(release_speed)
+        self.imposed = False
+
+    def evaluate(self, *args: Any, **kwargs: Any) -> CbfEvaluation:
+        ev = self.barrier.evaluate(*args, **kwargs)
+        pos_a, vel_a, pos_b, vel_b = (np.asarray(args[i], dtype=float) for i in (0, 2, 3, 5))
+        latched = extended_trigger(ev, "latched", self.imposed, centroid_cosine(pos_a, vel_a, pos_b, vel_b),
+                                   distance_rate(ev, self.schedule), self.release_cosine, self.release_speed)
+        if latched:
+            ev = replace(ev, active=True)
+        self.imposed = bool(ev.active)
+        return ev
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.barrier, name)  # distance(), shapes, … of the wrapped barrier
