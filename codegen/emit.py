@@ -26,13 +26,16 @@ def _sha256(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()
 
 
-# Modules of the package that never feed the emitted code (reference solvers for tests and benchmarks).
+# The files whose content decides the generated code, as globs relative to the repository (written into the
+# manifest, so the runtime's staleness check looks at the same set), minus the modules of the package that
+# never feed the emitted code (reference solvers for tests and benchmarks).
+SOURCE_GLOBS = ("codegen/*.py", "codegen/csrc/*.[ch]")
 NOT_EMITTED = ("codegen/reference.py",)
 
 
 def symbolic_sources() -> list[Path]:
     """Every file whose content decides the generated code (Python sources and C drivers)."""
-    files = sorted(PACKAGE_DIR.glob("*.py")) + sorted(CSRC_DIR.glob("*.[ch]"))
+    files = [f for g in SOURCE_GLOBS for f in sorted(REPO_ROOT.glob(g))]
     return [f for f in files if f.is_file() and f.relative_to(REPO_ROOT).as_posix() not in NOT_EMITTED]
 
 
@@ -145,6 +148,7 @@ def generate(out_dir: Path, cfg: CodegenConfig | None = None) -> dict:
             "library": f"lib{cfg.model}.so",
         },
         "sources": source_hashes(),
+        "source_globs": list(SOURCE_GLOBS),
         "sources_not_emitted": list(NOT_EMITTED),
         "files": files,
         "functions": {f.name(): _signature(f) for f in funcs},

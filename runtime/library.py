@@ -184,12 +184,10 @@ class Library:
 
 
 @lru_cache(maxsize=4)
-def _load(gen_dir: str, lib_path: str) -> Library:
-    return Library(Path(gen_dir), Path(lib_path))
+def _load(gen_dir: str, build: str) -> Library:
+    return Library(Path(gen_dir))  # the library path follows from build_dir() (= ``build``) and the manifest
 
 
 def load_library() -> Library:
-    """The checked library for the configured folders (cached per process)."""
-    gen = generated_dir()
-    man = read_manifest(gen)
-    return _load(str(gen), str(build_dir() / man["build"]["library"]))
+    """The checked library for the configured folders (loaded and checked once per process)."""
+    return _load(str(generated_dir()), str(build_dir()))

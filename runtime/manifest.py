@@ -60,10 +60,7 @@ def check_sources(man: dict[str, Any], root: Path | None = None) -> None:
     if not (root / "codegen").is_dir():
         return  # an install without the generator: nothing to compare against
     listed = set(man["sources"])
-    on_disk = {
-        p.relative_to(root).as_posix()
-        for p in list((root / "codegen").glob("*.py")) + list((root / "codegen" / "csrc").glob("*.[ch]"))
-    }
+    on_disk = {p.relative_to(root).as_posix() for g in man["source_globs"] for p in root.glob(g)}
     changed = sorted(
         rel for rel, digest in man["sources"].items()
         if not (root / rel).is_file() or sha256_file(root / rel) != digest

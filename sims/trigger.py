@@ -72,25 +72,30 @@ class LatchedBarrier:
 
     ``evaluate`` takes the wrapped barrier's arguments (positions and velocities of A and B at positions
     0, 2, 3, 5, as both barriers order them) and returns its evaluation with ``active`` set where eq. 36 or
-    the latch imposes the constraint. The wrapped barrier must be built with ``gradients="always"``.
-    One instance per obstacle: it remembers whether the constraint was imposed at the previous call.
+    the latch imposes the constraint; ``latched_only`` tells whether the last call was imposed by the latch
+    alone. The wrapped barrier must be built with ``gradients="always"``. ``mode="centroid"`` passes eq. 36
+    through unchanged. One instance per obstacle: it remembers whether the constraint was imposed.
     """
 
     def __init__(self, barrier: Any, schedule: Alpha0Schedule, release_cosine: float,
-                 release_speed: float) -> None:
-        if not getattr(barrier, "always_gradients", False):
+                 release_speed: float, mode: str = "latched") -> None:
+        if mode not in TRIGGERS:
+            raise ValueError(f"mode must be one of {TRIGGERS}, got {mode!r}")
+        if mode == "latched" and not getattr(barrier, "always_gradients", False):
             raise ValueError("the wrapped barrier must be built with gradients='always'")
-        self.barrier, self.schedule = barrier, schedule
+        self.barrier, self.schedule, self.mode = barrier, schedule, mode
         self.release_cosine, self.release_speed = float(release_cosine), float(release_speed)
         self.imposed = False
+        self.latched_only = False
 
     def evaluate(self, *args: Any, **kwargs: Any) -> CbfEvaluation:
         ev = self.barrier.evaluate(*args, **kwargs)
         pos_a, vel_a, pos_b, vel_b = (np.asarray(args[i], dtype=float) for i in (0, 2, 3, 5))
-        latched = extended_trigger(ev, "latched", self.imposed, centroid_cosine(pos_a, vel_a, pos_b, vel_b),
+        latched = extended_trigger(ev, self.mode, self.imposed, centroid_cosine(pos_a, vel_a, pos_b, vel_b),
                                    distance_rate(ev, self.schedule), self.release_cosine, self.release_speed)
         if latched:
             ev = replace(ev, active=True)
+        self.latched_only = latched
         self.imposed = bool(ev.active)
         return ev
 

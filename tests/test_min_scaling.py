@@ -256,3 +256,24 @@ def test_batch_names_the_bad_pair(solver) -> None:
     bad = np.array([[0.0, 0.0], [2.0, 0.0], [0.5, 0.5], [0.0, 2.0]])
     with pytest.raises(NonConvexPolygonError, match="pair 1, shape B"):
         solver.batch([good, good], [good + 3, bad + 3])
+
+
+def test_check_raises_on_non_convergence(solver) -> None:
+    """An iteration cap too small for a cold start is reported (converged False) and check() raises."""
+    from runtime.errors import NotConvergedError
+    from runtime.min_scaling import MinScalingSolver
+
+    capped = MinScalingSolver(max_iter=1, library=solver.lib)
+    rng = np.random.default_rng(13)
+    a, b = random_pair(rng, overlap=False)
+    r = capped.polygons(a, b, 60.0)
+    if r.converged:  # a lucky pair: find one that needs more than one step per phase
+        for _ in range(50):
+            a, b = random_pair(rng, overlap=False)
+            r = capped.polygons(a, b, 60.0)
+            if not r.converged:
+                break
+    assert not r.converged and r.grad_a is None and np.isfinite(r.alpha)
+    with pytest.raises(NotConvergedError, match="did not converge"):
+        r.check()
+    assert solver.polygons(a, b, 60.0).check().converged

@@ -46,7 +46,7 @@ from runtime.cbf_qp import BodyState, CbfQpController, StepRecord
 from runtime.franka import FrankaModel, FrankaTerms
 from runtime.polytope import ConvexPolytope
 from sims.franka.scenario import Scenario
-from sims.trigger import centroid_cosine, distance_rate, extended_trigger
+from sims.trigger import LatchedBarrier
 
 #: Braking gain k_b [1/s] of the last fallback link (ẍ = −k_b ẋ).
 BRAKE_GAIN = 20.0
@@ -96,11 +96,12 @@ class Controller:
         self.sc, self.model, self.use_cbf = sc, model, use_cbf
         self.block = ConvexPolytope.box(*sc.block_size)
         self.cube = ConvexPolytope.box(*sc.obstacle_size)
-        self.barrier = DirectionalProjectionCbf3D(
+        cbf = DirectionalProjectionCbf3D(
             self.block, self.cube, sc.kappa, sc.alpha0, v_floor=sc.v_floor,
             alpha0_rate=sc.alpha0_rate, hull_tol=sc.hull_tol,  # type: ignore[arg-type]
             gradients="always",  # the latch imposes h where eq. 36 is off: it needs ∂α*/∂x there too
         )
+        self.barrier = LatchedBarrier(cbf, sc.alpha0, sc.release_cosine, sc.release_speed, mode=sc.trigger)
         self._bound = sc.wrench_max
         self.qp = CbfQpController(-self._bound, self._bound, weights=sc.weights, gamma=sc.gamma,
                                   max_constraints=1, slack_linear=sc.slack_linear,
@@ -110,7 +111,6 @@ class Controller:
         self._kp, self._kd = 1.0 + sc.k1 * sc.k2, sc.k1 + sc.k2
         self._fade = math.exp(-sc.dt / sc.fade_time) if sc.fade_time > 0 else 0.0
         self._correction = np.zeros(6)
-        self._imposed = False
 
     def nominal_torque(self, terms: FrankaTerms, q: Array, dq: Array, q_d: Array, dq_d: Array,
                        ddq_d: Array) -> Array:
@@ -126,14 +126,7 @@ class Controller:
         obs, v, w = self.obstacle, terms.twist[:3], terms.twist[3:]
         ev = self.barrier.evaluate(terms.pos, terms.rot, v, obs.position, obs.orientation, obs.velocity,
                                    omega_a=w)
-        cos = centroid_cosine(terms.pos, v, obs.position, obs.velocity)
-        rate = distance_rate(ev, self.sc.alpha0)
-        extended = extended_trigger(ev, self.sc.trigger, self._imposed, cos, rate, self.sc.release_cosine,
-                                    self.sc.release_speed)
-        if extended:
-            ev = replace(ev, active=True)
-        self._imposed = ev.active
-        return ev, extended
+        return ev, self.barrier.latched_only
 
     def step(self, q: Array, dq: Array, q_d: Array, dq_d: Array, ddq_d: Array) -> ControlStep:
         """One control step at the measured state (module docstring)."""
