@@ -9,7 +9,7 @@ CODEGEN_SRC := $(wildcard codegen/*.py codegen/csrc/*.c codegen/csrc/*.h)
 GEN_C  := $(wildcard generated/*.c generated/*.h)
 OUT    := out
 
-.PHONY: help venv generate build test sim bench lint check-generated clean
+.PHONY: help venv generate build test test-fast sim bench lint check-generated clean
 .DEFAULT_GOAL := help
 
 help:  ## list targets
@@ -31,12 +31,15 @@ generate: $(STAMP)  ## emit C sources + manifest into generated/ (python -m code
 	$(PY) -m codegen
 
 $(LIB): $(GEN) $(GEN_C) $(STAMP)
-	$(PY) -m runtime.build
+	$(PY) -m runtime.native.build
 
 build: $(LIB)  ## compile generated/ into build/libdpcbf.so (gcc -O3 -fPIC)
 
 test: $(LIB)  ## run the test suite
 	$(PY) -m pytest -q
+
+test-fast: $(LIB)  ## the suite without the slow tier (IPOPT statistics, full rebuilds): the edit loop
+	$(PY) -m pytest -q -m "not slow"
 
 sim: $(LIB)  ## Simulations 1 and 2 with/without the CBF (+ a stress case): figures, metrics.json under out/
 	$(PY) -m sims.mobile --out $(OUT)/mobile/cbf

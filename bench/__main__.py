@@ -41,14 +41,14 @@ def hook_cbf2d(quick: bool) -> dict[str, Any]:
     """Per-call time of ``DirectionalProjectionCbf2D.evaluate`` (``bench.cbf_bench.bench_cbf2d``)."""
     from bench.cbf_bench import bench_cbf2d
 
-    return _hook(("runtime.cbf2d",), lambda: bench_cbf2d(*((20, 1) if quick else (1000, 5))))
+    return _hook(("runtime.barriers.cbf2d",), lambda: bench_cbf2d(*((20, 1) if quick else (1000, 5))))
 
 
 def hook_cbf3d(quick: bool) -> dict[str, Any]:
     """Per-call time of ``DirectionalProjectionCbf3D.evaluate`` (``bench.cbf_bench.bench_cbf3d``)."""
     from bench.cbf_bench import bench_cbf3d
 
-    return _hook(("runtime.cbf3d",), lambda: bench_cbf3d(*((10, 1) if quick else (300, 5))))
+    return _hook(("runtime.barriers.cbf3d",), lambda: bench_cbf3d(*((10, 1) if quick else (300, 5))))
 
 
 def hook_controller(quick: bool) -> dict[str, Any]:
@@ -70,7 +70,7 @@ def _timer_overhead_ns(n: int = 2000) -> float:
 
 
 def _meta(quick: bool) -> dict[str, Any]:
-    from runtime.library import load_library
+    from runtime.native.library import load_library
 
     lib = load_library()
     try:

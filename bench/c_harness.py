@@ -17,8 +17,8 @@ from typing import Any
 import numpy as np
 
 from bench.pairs import PairCase
-from runtime.manifest import read_manifest
-from runtime.paths import generated_dir
+from runtime.native.manifest import read_manifest
+from runtime.native.paths import generated_dir
 
 HARNESS_SOURCE = Path(__file__).with_name("c") / "bench_min_scaling.c"
 MODEL = "dpcbf"  # the harness includes dpcbf_*.h and calls dpcbf_* symbols

@@ -4,11 +4,13 @@ Both run along a fixed approach trajectory (so the constraint is active and, in 
 repeated ``rounds`` times; one ``perf_counter_ns`` pair around each ``evaluate``. Where the records carry
 ``timings`` their medians are reported with their share of the median call.
 
-* 2D (:class:`runtime.cbf2d.DirectionalProjectionCbf2D`): the paper's 3 m × 2 m robot and blue obstacle of
+* 2D (:class:`runtime.barriers.cbf2d.DirectionalProjectionCbf2D`): the paper's 3 m × 2 m robot and blue
+  obstacle of
   Simulation 1 at their scenario velocities, 10 ms steps. The generated ``seg2d`` function is passed in
   explicitly, so after each ``evaluate`` its raw call (``call_buffers``: ctypes + C on the same inputs) is
   timed on its own; the share outside it is the Python (and numpy d_min) work around the generated call.
-* 3D (:class:`runtime.cbf3d.DirectionalProjectionCbf3D`): the paper's grasped block and cube (section VI-B),
+* 3D (:class:`runtime.barriers.cbf3d.DirectionalProjectionCbf3D`): the paper's grasped block and cube
+  (section VI-B),
   2 ms steps, both rotating. Its ``timings`` are ``c`` (input copies + C pipeline call), ``gjk`` (coal d_min,
   α0, α̇0) and ``total``; 1 − c/total is a lower bound of the Python share (``c`` includes copies).
 """
@@ -26,9 +28,9 @@ from bench.stats import int_stats, summarize_ns, summarize_us
 
 def bench_cbf2d(steps: int = 1000, rounds: int = 5) -> dict[str, Any]:
     """2D CBF per-call times: ``evaluate`` from Python and the one C call inside it (``dp2d``)."""
-    from runtime.barrier import Alpha0Schedule
-    from runtime.cbf2d import DirectionalProjectionCbf2D
-    from runtime.polygon2d import rectangle
+    from runtime.barriers.barrier import Alpha0Schedule
+    from runtime.barriers.cbf2d import DirectionalProjectionCbf2D
+    from runtime.geometry.polygon2d import rectangle
 
     box = rectangle(3.0, 2.0)
     cbf = DirectionalProjectionCbf2D(box, box, Alpha0Schedule(tau=0.3, delta=0.05), 0.05, record_timings=True)
@@ -57,16 +59,16 @@ def bench_cbf2d(steps: int = 1000, rounds: int = 5) -> dict[str, Any]:
 
 
 def _rot(w: np.ndarray, t: float) -> np.ndarray:
-    from runtime.rotation import exp_so3
+    from runtime.geometry.rotation import exp_so3
 
     return exp_so3(w * t)
 
 
 def bench_cbf3d(steps: int = 300, rounds: int = 5) -> dict[str, Any]:
     """3D CBF per-call times (see the module docstring)."""
-    from runtime.barrier import Alpha0Schedule
-    from runtime.cbf3d import DirectionalProjectionCbf3D
-    from runtime.polytope import ConvexPolytope
+    from runtime.barriers.barrier import Alpha0Schedule
+    from runtime.barriers.cbf3d import DirectionalProjectionCbf3D
+    from runtime.geometry.polytope import ConvexPolytope
 
     kappa = 20.0
     block, cube = ConvexPolytope.box(0.16, 0.08, 0.06), ConvexPolytope.box(0.12, 0.12, 0.12)

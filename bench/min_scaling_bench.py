@@ -60,7 +60,7 @@ def _res(r: Any) -> dict[str, Any]:
 
 def run_runtime(cases: list[PairCase], st: MinScalingSettings) -> list[dict[str, Any]]:
     """(a) The runtime from Python: reference results and per-call times [ns] per case."""
-    from runtime.min_scaling import MinScalingSolver
+    from runtime.solver.min_scaling import MinScalingSolver
 
     solver = MinScalingSolver(max_iter=st.max_iter, tol=st.tol)
     k, pc = st.kappa, time.perf_counter_ns
@@ -105,7 +105,7 @@ def _kkt_probes(cases: list[PairCase], runtime: list[dict[str, Any]], st: MinSca
 def run_c(cases: list[PairCase], runtime: list[dict[str, Any]], st: MinScalingSettings,
           work_dir: Path) -> dict[str, Any]:
     """(b) The C harness; the KKT probe point is each base pair's solution."""
-    from runtime.library import load_library
+    from runtime.native.library import load_library
 
     exe, cmd = compile_harness(work_dir)
     path = work_dir / "cases.txt"
@@ -123,7 +123,7 @@ def run_vm(cases: list[PairCase], runtime: list[dict[str, Any]],
            st: MinScalingSettings) -> list[dict[str, Any]]:
     """(c) The Newton iterations on CasADi SX functions in the VM."""
     from bench.casadi_vm import CasadiVmSolver
-    from runtime.library import load_library
+    from runtime.native.library import load_library
 
     vm = CasadiVmSolver(n_max=load_library().n_max, max_iter=st.max_iter, tol=st.tol)
     out = []

@@ -37,7 +37,8 @@ Documented choices
   real vertices meet at exactly one node, so the emitted gradient at a two-way tie is the average of the
   two one-sided gradients (a Clarke subgradient, of minimum norm in the symmetric case).
 * |v_rel| = 0 makes n undefined (0/0). The emitted function does not guard it: below its speed floor the
-  runtime (:mod:`runtime.cbf2d`) passes a unit-length v_rel of the same direction (α depends only on the
+  runtime (:mod:`runtime.barriers.cbf2d`) passes a unit-length v_rel of the same direction (α depends only
+  on the
   direction of v_rel) and discards the gradient.
 """
 

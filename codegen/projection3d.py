@@ -5,12 +5,13 @@ p_k = r + R q_k, and projected along the unit relative velocity u = v_rel/|v_rel
 p'_k = ᵂR_P(u)ᵀ p_k, of which the plane coordinates (p'_x, p'_y) are kept (text after eq. 35).
 
 The frame ᵂR_P(u) is eq. 34 for u_z ≥ −1/2 and the flipped form D·R₃₄(D u), D = diag(1, −1, −1), below
-(the printed eq. 35 is not a rotation with third column u; see ``runtime/rotation.py`` for the derivation).
+(the printed eq. 35 is not a rotation with third column u; see ``runtime/geometry/rotation.py`` for the
+derivation).
 The branch is a CasADi ``if_else``; each branch's denominator is clamped to the branch's own range
 (1 + max(c, −1/2), 1 − min(c, −1/2)) so the unused branch never divides by zero — SX ``if_else`` evaluates
 both sides.
 
-Jacobians are with respect to the state of the body in the convention of ``runtime/barrier.py``:
+Jacobians are with respect to the state of the body in the convention of ``runtime/barriers/barrier.py``:
 position r [m], a world-frame rotation perturbation ω (R ← exp([ω]×) R, eq. 46: ∂p_k/∂ω = −[R q_k]×)
 and the relative velocity v_rel [m/s] (∂/∂v_A = −∂/∂v_rel, ∂/∂v_B = +∂/∂v_rel).
 
@@ -28,7 +29,7 @@ import casadi as cs
 
 from codegen.config import CodegenConfig
 
-#: Branch threshold on u_z (same as runtime.rotation.BRANCH_SWITCH).
+#: Branch threshold on u_z (same as runtime.geometry.rotation.BRANCH_SWITCH).
 BRANCH_SWITCH = -0.5
 
 

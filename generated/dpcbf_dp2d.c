@@ -1,4 +1,4 @@
-/* 2D directional projection CBF pipeline; see dp2d.h, codegen/projection2d.py and runtime/cbf2d.py. */
+/* 2D directional projection CBF pipeline; see dp2d.h, codegen/projection2d.py and runtime/barriers/cbf2d.py. */
 #include <math.h>
 #include <string.h>
 
@@ -92,7 +92,7 @@ int dpcbf_poly_distance2d(const double *a, int na, const double *b, int nb, doub
     return 0;
 }
 
-/* World vertices w = p + R(theta) v (row-major), formed as runtime/cbf2d.py does:
+/* World vertices w = p + R(theta) v (row-major), formed as runtime/barriers/cbf2d.py does:
  * (v_x + i v_y) e^{i theta} + p. */
 static void world(const double *v, int n, double px, double py, double th, double *w) {
     double c = cos(th), s = sin(th);
@@ -116,7 +116,7 @@ static double alpha0_value(const dpcbf_dp2d_args *a, double d) {
 }
 
 /* d d_min / dt from the rigid-body velocities v + omega perp(w - p) of the witness points; 0 when
- * overlapping (runtime.distance2d.distance_rate). */
+ * overlapping (runtime.geometry.distance2d.distance_rate). */
 static double distance_rate(const double *x, const double *dist) {
     if (dist[5] != 0.0 || dist[0] <= 0.0) return 0.0;
     double ax = dist[1] - x[0], ay = dist[2] - x[1];

@@ -1,6 +1,6 @@
 /* 2D directional projection CBF in one call (paper eqs. 33, 36-38, 42), hand-written driver over the
- * generated <model>_seg2d. Mirrors runtime/cbf2d.py (documented choices: trigger, speed floor, fallback
- * direction, alpha0 and its rate) and runtime/distance2d.py (exact polygon distance), which stay the
+ * generated <model>_seg2d. Mirrors runtime/barriers/cbf2d.py (documented choices: trigger, speed floor, fallback
+ * direction, alpha0 and its rate) and runtime/geometry/distance2d.py (exact polygon distance), which stay the
  * tested references.
  *
  * Conventions (world frame W, SI units): body-frame vertices v of a convex CCW polygon, world vertex
@@ -17,7 +17,7 @@
 #define DPCBF_DP2D_BAD_MODE (-10)      /* alpha0_mode or rate_mode out of range */
 
 /* Exact minimum distance between convex CCW polygons a (na, 2) and b (nb, 2), row-major world vertices [m],
- * without repeated vertices; same method, operation order and tie-breaks as runtime/distance2d.py:
+ * without repeated vertices; same method, operation order and tie-breaks as runtime/geometry/distance2d.py:
  * separating-axis test on every edge (touching counts as overlap), then the closest (edge, vertex) pair,
  * the first minimum in the order (edges of A x vertices of B, then edges of B x vertices of A).
  * out (6): d_min, witness point on A (2), witness point on B (2), overlapping (1.0 / 0.0); the witness

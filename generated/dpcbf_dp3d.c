@@ -1,4 +1,4 @@
-/* 3D directional projection CBF pipeline; see dp3d.h, codegen/projection3d.py and runtime/cbf3d.py. */
+/* 3D directional projection CBF pipeline; see dp3d.h, codegen/projection3d.py and runtime/barriers/cbf3d.py. */
 #include <math.h>
 #include <string.h>
 

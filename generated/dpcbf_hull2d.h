@@ -7,7 +7,7 @@
 /* Default relative tolerance (see below); 10x the solver's own degeneracy checks (1e-9). */
 #define DPCBF_HULL2D_REL_TOL 1e-8
 
-/* Convex hull by Andrew's monotone chain; same algorithm and tie-breaks as runtime/hull.py.
+/* Convex hull by Andrew's monotone chain; same algorithm and tie-breaks as runtime/geometry/hull.py.
  *
  * pts     : n points, row-major (x0, y0, x1, y1, ...) [m]
  * n       : 1 <= n <= DPCBF_HULL2D_MAX

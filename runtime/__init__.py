@@ -1,35 +1,69 @@
 """dpcbf runtime: numpy + ctypes + OSQP. Never imports CasADi.
 
-Public API: :func:`min_scaling` (α* and its sensitivity), :class:`MinScalingSolver`,
-:class:`DirectionalProjectionCbf` (2D/3D barrier), :class:`CbfQpController`, and the error hierarchy in
-:mod:`runtime.errors`. Heavy pieces are imported lazily so ``import runtime`` stays cheap.
+Layers (each imports only the ones above it):
+
+- :mod:`runtime.native` — where generated code lives, its manifest, the C signature table, loading, building;
+- :mod:`runtime.geometry` — polygon checks and padding, hulls, polytopes, rotations, exact distances;
+- :mod:`runtime.solver` — the minimum scaling factor α* and its KKT sensitivity (problem 8, eqs. 11–13);
+- :mod:`runtime.barriers` — h = α* − α0 along the relative velocity in 2D and 3D (eqs. 33–38, 42);
+- :mod:`runtime.control` — the CBF-QP safety filter (eqs. 6–7, 40–41, OSQP);
+- :mod:`runtime.robots` — generated robot models (the Franka of Simulation 2).
+
+The names below are the public API; heavy pieces are imported lazily so ``import runtime`` stays cheap.
 """
 
 from __future__ import annotations
 
+import importlib
 from typing import Any
 
 from runtime.errors import DpcbfError
-from runtime.min_scaling import MinScaling, MinScalingSolver, lse_offset, min_scaling
+from runtime.solver.min_scaling import MinScaling, MinScalingBatch, MinScalingSolver, lse_offset, min_scaling
+
+__version__ = "0.1.0"
+
+# public name → module that defines it (imported on first access)
+_LAZY: dict[str, str] = {
+    "Alpha0Schedule": "runtime.barriers.barrier",
+    "BodyGradient": "runtime.barriers.barrier",
+    "BodyRates": "runtime.barriers.barrier",
+    "CbfEvaluation": "runtime.barriers.barrier",
+    "lie_derivatives": "runtime.barriers.barrier",
+    "DirectionalProjectionCbf": "runtime.barriers.cbf",
+    "DirectionalProjectionCbf2D": "runtime.barriers.cbf2d",
+    "DirectionalProjectionCbf3D": "runtime.barriers.cbf3d",
+    "BodyState": "runtime.control.cbf_qp",
+    "CbfQpController": "runtime.control.cbf_qp",
+    "ObstacleTerm": "runtime.control.cbf_qp",
+    "QpSolution": "runtime.control.cbf_qp",
+    "StepRecord": "runtime.control.cbf_qp",
+    "ConvexPolytope": "runtime.geometry.polytope",
+    "rectangle": "runtime.geometry.polygon2d",
+    "world_vertices": "runtime.geometry.polygon2d",
+    "FrankaModel": "runtime.robots.franka",
+    "load_library": "runtime.native.library",
+}
 
 __all__ = [
-    "CbfQpController",
-    "DirectionalProjectionCbf",
     "DpcbfError",
     "MinScaling",
+    "MinScalingBatch",
     "MinScalingSolver",
+    "__version__",
     "lse_offset",
     "min_scaling",
+    *sorted(_LAZY),
 ]
 
 
 def __getattr__(name: str) -> Any:
-    if name == "DirectionalProjectionCbf":
-        from runtime.cbf import DirectionalProjectionCbf
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'runtime' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
 
-        return DirectionalProjectionCbf
-    if name == "CbfQpController":
-        from runtime.cbf_qp import CbfQpController
 
-        return CbfQpController
-    raise AttributeError(f"module 'runtime' has no attribute {name!r}")
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))

@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from runtime.barrier import Alpha0Schedule, Array, CbfEvaluation
+from runtime.barriers.barrier import Alpha0Schedule, Array, CbfEvaluation
 
 TRIGGERS = ("centroid", "latched")
 

@@ -14,14 +14,14 @@ sys.path.insert(0, str(Path(__file__).parent))
 
 @pytest.fixture(scope="session")
 def lib():
-    from runtime.library import load_library
+    from runtime.native.library import load_library
 
     return load_library()
 
 
 @pytest.fixture(scope="session")
 def solver(lib):
-    from runtime.min_scaling import MinScalingSolver
+    from runtime.solver.min_scaling import MinScalingSolver
 
     return MinScalingSolver(library=lib)
 

@@ -14,10 +14,10 @@ import shapely
 
 from codegen.config import CodegenConfig
 from codegen.projection2d import segment_alpha
-from runtime.barrier import Alpha0Schedule, BodyRates, lie_derivatives
-from runtime.cbf2d import DirectionalProjectionCbf2D
+from runtime.barriers.barrier import Alpha0Schedule, BodyRates, lie_derivatives
+from runtime.barriers.cbf2d import DirectionalProjectionCbf2D
 from runtime.errors import NonFiniteInputError, ProjectionError, TooManyVerticesError
-from runtime.polygon2d import rectangle, world_vertices
+from runtime.geometry.polygon2d import rectangle, world_vertices
 
 N_MAX = 8
 REPO = str(Path(__file__).resolve().parent.parent)
@@ -330,7 +330,8 @@ def test_backend_selection_and_timings() -> None:
 
 
 def test_runtime_module_does_not_import_casadi() -> None:
-    code = "import sys, runtime.cbf2d, runtime.distance2d; sys.exit('casadi' in sys.modules)"
+    code = ("import sys, runtime.barriers.cbf2d, runtime.geometry.distance2d; "
+            "sys.exit('casadi' in sys.modules)")
     assert (
         subprocess.run([sys.executable, "-c", code], env={**os.environ, "PYTHONPATH": REPO}).returncode == 0
     )

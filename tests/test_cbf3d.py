@@ -7,16 +7,16 @@ import math
 import numpy as np
 import pytest
 
-from runtime.barrier import Alpha0Schedule, BodyRates
-from runtime.distance3d import PairDistance
+from runtime.barriers.barrier import Alpha0Schedule, BodyRates
 from runtime.errors import (
     DegeneratePolygonError,
     NonFiniteInputError,
     TooManyVerticesError,
 )
-from runtime.hull import hull_indices
-from runtime.polytope import ConvexPolytope
-from runtime.rotation import BRANCH_SWITCH, exp_so3, project_points, projection_rotation
+from runtime.geometry.distance3d import PairDistance
+from runtime.geometry.hull import hull_indices
+from runtime.geometry.polytope import ConvexPolytope
+from runtime.geometry.rotation import BRANCH_SWITCH, exp_so3, project_points, projection_rotation
 
 KAPPA = 20.0
 SCHEDULE = Alpha0Schedule(tau=5.0, delta=math.log(6) / KAPPA)
@@ -155,7 +155,7 @@ def test_distance_rate_analytic_matches_finite_difference():
 # --- the C pipeline ---------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def lib():
-    from runtime.library import load_library
+    from runtime.native.library import load_library
 
     lib = load_library()  # missing/stale code fails loudly: `make test` builds it first
     assert "dpcbf_proj3d" in lib.manifest["functions"], "codegen.projection3d must be in codegen/registry.py"
@@ -163,7 +163,7 @@ def lib():
 
 
 def make(lib, a=BLOCK, b=CUBE, **kw):
-    from runtime.cbf3d import DirectionalProjectionCbf3D
+    from runtime.barriers.cbf3d import DirectionalProjectionCbf3D
 
     return DirectionalProjectionCbf3D(a, b, kw.pop("kappa", KAPPA), kw.pop("alpha0", SCHEDULE), library=lib,
                                       **kw)
@@ -177,7 +177,7 @@ def _hulls_numpy(cbf, a: dict):
 
 
 def test_pipeline_matches_python_composition(lib):
-    from runtime.min_scaling import min_scaling
+    from runtime.solver.min_scaling import min_scaling
 
     rng = np.random.default_rng(4)
     cbf = make(lib, random_polytope(rng), CUBE, warm_start=False)

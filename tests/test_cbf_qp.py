@@ -16,8 +16,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from runtime.barrier import BodyGradient, BodyRates, CbfEvaluation, lie_derivatives
-from runtime.cbf_qp import (
+from runtime.barriers.barrier import BodyGradient, BodyRates, CbfEvaluation, lie_derivatives
+from runtime.control.cbf_qp import (
     STATUS_BRAKE,
     STATUS_INEXACT,
     STATUS_OPTIMAL,
@@ -29,7 +29,7 @@ from runtime.cbf_qp import (
     _Result,
 )
 from runtime.errors import NonFiniteInputError, QpInfeasibleError
-from runtime.paths import REPO_ROOT
+from runtime.native.paths import REPO_ROOT
 
 LO, HI = np.array([-1.0, -2.0]), np.array([1.0, 2.0])
 TOL = 2e-5  # OSQP eps 1e-6 on normalised rows, plus the acceptance tolerance
@@ -208,7 +208,7 @@ def test_brake_when_both_qps_fail(monkeypatch) -> None:
     broken = _Result(status=11, iterations=0, x=None)  # OSQP_UNSOLVED
     monkeypatch.setattr(ctrl._hard, "solve", lambda *a: broken)
     monkeypatch.setattr(ctrl._relax, "solve", lambda *a: broken)
-    monkeypatch.setattr("runtime.cbf_qp._refine", lambda *a, **k: None)
+    monkeypatch.setattr("runtime.control.cbf_qp._refine", lambda *a, **k: None)
     sol = ctrl.solve([0.5, 0.5], [0.0], [-0.9], [[1.0, 0.0]], [True], u_brake=[0.0, -1.0])
     assert sol.status == STATUS_BRAKE
     np.testing.assert_array_equal(sol.u, [0.0, -1.0])
@@ -300,7 +300,7 @@ def test_controller_imports_without_casadi() -> None:
                 if name == "casadi" or name.startswith("casadi."):
                     raise ImportError("casadi blocked")
         sys.meta_path.insert(0, Block())
-        from runtime.cbf_qp import CbfQpController
+        from runtime.control.cbf_qp import CbfQpController
         c = CbfQpController([-1, -1], [1, 1], max_constraints=1)
         s = c.solve([0.5, 0.5], [0.0], [-0.9], [[1.0, 0.0]], [True])
         assert s.status == "optimal" and "casadi" not in sys.modules

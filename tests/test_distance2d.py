@@ -10,9 +10,9 @@ import shapely
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from runtime.distance2d import distance_rate, polygon_distance, polygon_distance_checked
 from runtime.errors import GeometryError
-from runtime.polygon2d import as_ccw, rectangle, world_vertices
+from runtime.geometry.distance2d import distance_rate, polygon_distance, polygon_distance_checked
+from runtime.geometry.polygon2d import as_ccw, rectangle, world_vertices
 
 coord = st.floats(-3.0, 3.0, allow_nan=False, allow_infinity=False)
 

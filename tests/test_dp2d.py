@@ -1,5 +1,7 @@
-"""The C pipeline of the 2D DP-CBF (codegen/csrc/dp2d.c) against its Python/NumPy reference (runtime/cbf2d.py,
-runtime/distance2d.py): exact polygon distance, and whole evaluations (eqs. 36–38, 42) on thousands of
+"""The C pipeline of the 2D DP-CBF (codegen/csrc/dp2d.c) against its Python/NumPy reference
+(runtime/barriers/cbf2d.py,
+runtime/geometry/distance2d.py): exact polygon distance, and whole evaluations (eqs. 36–38, 42) on thousands
+of
 random states and on the edge cases (overlap, touching, v_rel below the floor or zero, x_rel = 0, trigger
 boundary)."""
 
@@ -13,11 +15,11 @@ import numpy as np
 import pytest
 from shapes import random_convex_polygon, random_pair
 
-from runtime.barrier import Alpha0Schedule
-from runtime.cbf2d import DirectionalProjectionCbf2D
-from runtime.distance2d import polygon_distance
+from runtime.barriers.barrier import Alpha0Schedule
+from runtime.barriers.cbf2d import DirectionalProjectionCbf2D
 from runtime.errors import GeneratedCodeStale, NonFiniteInputError
-from runtime.polygon2d import rectangle, world_vertices
+from runtime.geometry.distance2d import polygon_distance
+from runtime.geometry.polygon2d import rectangle, world_vertices
 
 BOX = rectangle(3.0, 2.0)
 TRI = np.array([[-1.0, -0.8], [1.4, -0.2], [-0.3, 1.1]])
@@ -153,19 +155,19 @@ def test_c_pipeline_errors(lib, monkeypatch) -> None:
     with pytest.raises(ValueError, match="backend"):
         DirectionalProjectionCbf2D(BOX, TRI, SCHEDULE, backend="c", function=lambda *a: a, n_max=lib.n_max)
 
-    class Smaller:  # a library whose struct differs from runtime/cbf2d.py's mirror
+    class Smaller:  # a library whose struct differs from runtime/barriers/cbf2d.py's mirror
         model, n_max = lib.model, lib.n_max
 
         def driver(self, name: str):
             return (lambda: 8) if name == "dp2d_args_size" else lib.driver(name)
 
-    monkeypatch.setattr("runtime.cbf2d._library", lambda: Smaller())
+    monkeypatch.setattr("runtime.barriers.cbf2d._library", lambda: Smaller())
     with pytest.raises(GeneratedCodeStale, match="layout"):
         DirectionalProjectionCbf2D(BOX, TRI, SCHEDULE)
 
 
 def test_struct_mirror_matches_the_library(lib) -> None:
-    from runtime.cbf2d import _Dp2dArgs
+    from runtime.barriers.cbf2d import _Dp2dArgs
 
     assert lib.driver("dp2d_args_size")() == C.sizeof(_Dp2dArgs)
 

@@ -1,4 +1,4 @@
-"""Franka terms of Simulation 2 (codegen/franka.py, runtime/franka.py): symbolic CasADi against numeric
+"""Franka terms of Simulation 2 (codegen/franka.py, runtime/robots/franka.py): symbolic CasADi against numeric
 Pinocchio (independent URDF parser and algorithms), operational-space identities (eqs. 44–45), and the
 compiled library against CasADi."""
 
@@ -12,7 +12,7 @@ import pytest
 from codegen import franka as cf
 from codegen.config import CodegenConfig
 from runtime.errors import GeneratedCodeStale
-from runtime.franka import FrankaModel
+from runtime.robots.franka import FrankaModel
 from sims.franka import world
 
 REL = 1e-9  # symbolic vs Pinocchio, relative to the largest entry
@@ -128,7 +128,7 @@ def test_opspace_terms_and_projector(funcs, pin_model, states) -> None:
 
 
 def test_compiled_library_matches_casadi(funcs, states) -> None:
-    fm = FrankaModel()  # the generated code through runtime.library.load_library()
+    fm = FrankaModel()  # the generated code through runtime.native.library.load_library()
     dyn, kin, osp = (funcs[f"dpcbf_franka_{n}"] for n in ("dynamics", "kinematics", "opspace"))
     for q, v in states:
         terms = fm.evaluate(q, v)

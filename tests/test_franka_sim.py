@@ -10,11 +10,11 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from runtime.barrier import Alpha0Schedule
-from runtime.cbf3d import DirectionalProjectionCbf3D
-from runtime.franka import FrankaModel
-from runtime.polytope import ConvexPolytope
-from runtime.rotation import exp_so3
+from runtime.barriers.barrier import Alpha0Schedule
+from runtime.barriers.cbf3d import DirectionalProjectionCbf3D
+from runtime.geometry.polytope import ConvexPolytope
+from runtime.geometry.rotation import exp_so3
+from runtime.robots.franka import FrankaModel
 from sims.franka.__main__ import main
 from sims.franka.metrics import compute_metrics, recovery_mask
 from sims.franka.reference import joint_reference

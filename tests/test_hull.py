@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 from runtime.errors import DegeneratePolygonError, NonFiniteInputError
-from runtime.hull import DEFAULT_REL_TOL, convex_hull, hull_indices, signed_area
-from runtime.polytope import ConvexPolytope
-from runtime.rotation import exp_so3, project_points, projection_rotation
+from runtime.geometry.hull import DEFAULT_REL_TOL, convex_hull, hull_indices, signed_area
+from runtime.geometry.polytope import ConvexPolytope
+from runtime.geometry.rotation import exp_so3, project_points, projection_rotation
 
 CSRC = Path(__file__).resolve().parent.parent / "codegen" / "csrc"
 

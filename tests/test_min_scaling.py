@@ -27,6 +27,7 @@ def _kappa(rng: np.random.Generator) -> float:
     return float(10 ** rng.uniform(np.log10(5), 2))
 
 
+@pytest.mark.slow
 def test_matches_ipopt_on_random_pairs(solver) -> None:
     """≥ 10,000 random pairs (3–8 vertices, sizes over two decades, poses, overlap and not, κ 5–100).
 
@@ -261,7 +262,7 @@ def test_batch_names_the_bad_pair(solver) -> None:
 def test_check_raises_on_non_convergence(solver) -> None:
     """An iteration cap too small for a cold start is reported (converged False) and check() raises."""
     from runtime.errors import NotConvergedError
-    from runtime.min_scaling import MinScalingSolver
+    from runtime.solver.min_scaling import MinScalingSolver
 
     capped = MinScalingSolver(max_iter=1, library=solver.lib)
     rng = np.random.default_rng(13)

@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from runtime.polygon2d import rectangle
+from runtime.geometry.polygon2d import rectangle
 from sims.mobile.__main__ import main
 from sims.mobile.bench import bench_controller
 from sims.mobile.bench import main as bench_main

@@ -7,7 +7,7 @@ import subprocess
 import sys
 import textwrap
 
-from runtime.paths import REPO_ROOT
+from runtime.native.paths import REPO_ROOT
 
 SCRIPT = textwrap.dedent(
     """
@@ -26,7 +26,7 @@ SCRIPT = textwrap.dedent(
     import numpy as np
     import runtime
     from runtime import min_scaling
-    from runtime.library import load_library
+    from runtime.native.library import load_library
 
     sq = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
     r = min_scaling(sq, sq + [3.0, 0.4], kappa=20.0)

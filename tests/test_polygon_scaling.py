@@ -10,7 +10,7 @@ from shapes import random_convex_polygon
 
 from codegen.polygon import lse_offset as sym_lse_offset
 from codegen.polygon import polygon_scaling, signed_area_and_centroid
-from runtime.min_scaling import lse_offset
+from runtime.solver.min_scaling import lse_offset
 
 Z = cs.SX.sym("z", 2)
 

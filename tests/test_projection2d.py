@@ -13,7 +13,7 @@ import shapely
 
 from codegen.config import CodegenConfig
 from codegen.projection2d import functions, segment_alpha
-from runtime.polygon2d import pad_vertices, rectangle, world_vertices
+from runtime.geometry.polygon2d import pad_vertices, rectangle, world_vertices
 
 CFG = CodegenConfig(n_max=8)
 FN = segment_alpha(CFG)

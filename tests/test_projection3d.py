@@ -7,7 +7,7 @@ import pytest
 
 from codegen.config import CodegenConfig  # noqa: E402
 from codegen.projection3d import functions  # noqa: E402
-from runtime.rotation import exp_so3, project_points, projection_rotation, skew
+from runtime.geometry.rotation import exp_so3, project_points, projection_rotation, skew
 
 CFG = CodegenConfig()
 
@@ -97,7 +97,7 @@ def test_velocity_jacobian_is_scale_free(proj):
 
 def test_generated_c_matches_casadi(proj):
     """The compiled ``dpcbf_proj3d`` (when the library is built with it) equals the symbolic function."""
-    from runtime.library import load_library
+    from runtime.native.library import load_library
 
     lib = load_library()  # missing/stale code fails loudly: `make test` builds it first
     assert "dpcbf_proj3d" in lib.manifest["functions"], "codegen.projection3d must be in codegen/registry.py"

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from runtime.errors import NonFiniteInputError, ProjectionError
-from runtime.rotation import (
+from runtime.geometry.rotation import (
     BRANCH_SWITCH,
     exp_so3,
     project_points,
@@ -123,11 +123,12 @@ def test_runtime_3d_modules_import_neither_casadi_nor_coal():
     """coal is loaded only when a 3D barrier is built, with a clear error if absent; casadi never."""
     code = (
         "import sys\n"
-        "import runtime.cbf3d, runtime.distance3d, runtime.polytope, runtime.hull, runtime.rotation\n"
+        "import runtime.barriers.cbf3d, runtime.geometry.distance3d, runtime.geometry.polytope\n"
+        "import runtime.geometry.hull, runtime.geometry.rotation\n"
         "assert 'casadi' not in sys.modules and 'coal' not in sys.modules, sorted(sys.modules)\n"
         "sys.modules['coal'] = None  # as if not installed\n"
-        "from runtime.distance3d import PairDistance\n"
-        "from runtime.polytope import ConvexPolytope\n"
+        "from runtime.geometry.distance3d import PairDistance\n"
+        "from runtime.geometry.polytope import ConvexPolytope\n"
         "try:\n"
         "    PairDistance(ConvexPolytope.box(1, 1, 1), ConvexPolytope.box(1, 1, 1))\n"
         "except ImportError as exc:\n"

@@ -8,10 +8,13 @@ from pathlib import Path
 
 import pytest
 
-from runtime.build import build
+# each test compiles the whole library (~5 s)
+pytestmark = pytest.mark.slow
+
 from runtime.errors import BuildError, GeneratedCodeMissing, GeneratedCodeStale
-from runtime.library import Library
-from runtime.paths import REPO_ROOT
+from runtime.native.build import build
+from runtime.native.library import Library
+from runtime.native.paths import REPO_ROOT
 
 
 @pytest.fixture
@@ -87,7 +90,7 @@ def test_compiler_error_raises_with_output(workspace) -> None:
     p.write_text(p.read_text() + "\nthis is not C;\n")
     man_path = workspace["gen"] / "manifest.json"
     man = json.loads(man_path.read_text())
-    from runtime.manifest import sha256_file
+    from runtime.native.manifest import sha256_file
 
     man["files"]["dpcbf_meta.c"] = sha256_file(p)
     man_path.write_text(json.dumps(man))

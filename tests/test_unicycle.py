@@ -8,9 +8,9 @@ import math
 import numpy as np
 import pytest
 
-from runtime.barrier import Alpha0Schedule, BodyGradient, CbfEvaluation, lie_derivatives
-from runtime.cbf2d import DirectionalProjectionCbf2D
-from runtime.polygon2d import rectangle
+from runtime.barriers.barrier import Alpha0Schedule, BodyGradient, CbfEvaluation, lie_derivatives
+from runtime.barriers.cbf2d import DirectionalProjectionCbf2D
+from runtime.geometry.polygon2d import rectangle
 from sims.mobile.nominal import LineTracker, wrap_angle
 from sims.mobile.obstacles import CircularArcMotion
 from sims.mobile.unicycle import barrier_rates, body_state, rk4_step, velocity

@@ -1,4 +1,4 @@
-/* 2D convex hull for the directional projection (paper section V). See hull2d.h and runtime/hull.py. */
+/* 2D convex hull for the directional projection (paper section V). See hull2d.h and runtime/geometry/hull.py. */
 #include <math.h>
 
 #include "hull2d.h"

@@ -1,6 +1,6 @@
 """Controller of Simulation 2: joint-space backstepping, CBF-QP on the task wrench, null-space recombination.
 
-One step at the measured (q, q̇), with the terms of ``runtime.franka`` (generated code) only:
+One step at the measured (q, q̇), with the terms of ``runtime.robots.franka`` (generated code) only:
 
 1. Nominal torque, eq. 43: τ = M [−(1 + k1 k2) e − (k1 + k2) ė + q̈_d] + C q̇ + G, e = q − q_d [rad].
 2. Task wrench, F = (J†)ᵀ τ with J† = J̄ = M⁻¹ Jᵀ Λ, the dynamically consistent inverse. The paper writes
@@ -17,7 +17,7 @@ One step at the measured (q, q̇), with the terms of ``runtime.franka`` (generat
    h depends on the pose and the linear velocity only. Nothing of the block's motion is neglected; the
    obstacle is static (v_B = ω_B = 0). The tightening ε = ``h_margin`` (deviation) keeps the sampled-data
    loop (1 ms, zero-order hold) on the safe side of h = 0: without it h settles a few 1e-3 below zero on
-   the boundary (measured). Solved by ``runtime.cbf_qp.CbfQpController`` (one row, 6 inputs, its OSQP
+   the boundary (measured). Solved by ``runtime.control.cbf_qp.CbfQpController`` (one row, 6 inputs, its OSQP
    fallback chain; last link a braking wrench Λ(−k_b ẋ) + μ + p).
 5. Trigger dropouts (deviation): where the constraint is not imposed, the last correction ΔF = F* − F_ref
    fades out with time constant ``fade_time`` instead of vanishing in one step (the constraint does not
@@ -40,11 +40,11 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from runtime.barrier import Array, BodyRates, CbfEvaluation
-from runtime.cbf3d import DirectionalProjectionCbf3D
-from runtime.cbf_qp import BodyState, CbfQpController, StepRecord
-from runtime.franka import FrankaModel, FrankaTerms
-from runtime.polytope import ConvexPolytope
+from runtime.barriers.barrier import Array, BodyRates, CbfEvaluation
+from runtime.barriers.cbf3d import DirectionalProjectionCbf3D
+from runtime.control.cbf_qp import BodyState, CbfQpController, StepRecord
+from runtime.geometry.polytope import ConvexPolytope
+from runtime.robots.franka import FrankaModel, FrankaTerms
 from sims.franka.scenario import Scenario
 from sims.trigger import LatchedBarrier
 

@@ -17,7 +17,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
 
-from runtime.polytope import ConvexPolytope  # noqa: E402
+from runtime.geometry.polytope import ConvexPolytope  # noqa: E402
 from sims.franka.scenario import Scenario  # noqa: E402
 from sims.franka.simulate import SimResult  # noqa: E402
 from sims.franka.world import PandaPlant  # noqa: E402

@@ -22,8 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from runtime.barrier import Array
-from runtime.franka import FrankaModel
+from runtime.barriers.barrier import Array
+from runtime.robots.franka import FrankaModel
 from sims.franka.scenario import Scenario
 
 

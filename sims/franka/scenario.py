@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from runtime.barrier import Alpha0Schedule, Array
+from runtime.barriers.barrier import Alpha0Schedule, Array
 from sims.trigger import TRIGGERS
 from sims.validate import nonnegative, positive, vector
 
@@ -45,7 +45,7 @@ class Scenario:
         LSE sharpness (eq. 23); Γ(h) = γ h [1/s] (eq. 41); tightening ε of the QP row (the condition is
         imposed on h − ε); speed floor of the trigger [m/s].
     hull_tol : float
-        Relative tolerance of the projected 2D hulls (``runtime.hull``).
+        Relative tolerance of the projected 2D hulls (``runtime.geometry.hull``).
     trigger, release_cosine, release_speed : str, float, float
         Where the constraint is imposed (:mod:`sims.trigger`).
     alpha0_rate : str
@@ -59,7 +59,7 @@ class Scenario:
     fade_time : float
         Time constant [s] of the fade-out of the CBF correction where the constraint is not imposed.
     slack_linear, slack_quadratic : float
-        Penalties of the relaxed QP (``runtime.cbf_qp``).
+        Penalties of the relaxed QP (``runtime.control.cbf_qp``).
     raw : dict
         The file as read.
     """

@@ -13,8 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from runtime.barrier import Array
-from runtime.franka import FrankaModel
+from runtime.barriers.barrier import Array
+from runtime.robots.franka import FrankaModel
 from sims.franka.controller import Controller
 from sims.franka.reference import JointReference, joint_reference
 from sims.franka.scenario import Scenario

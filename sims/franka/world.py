@@ -18,8 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from runtime.barrier import Array
-from runtime.distance3d import import_coal
+from runtime.barriers.barrier import Array
+from runtime.geometry.distance3d import import_coal
 
 URDF_IN_DISTRIBUTION = "cmeel.prefix/share/example-robot-data/robots/panda_description/urdf/panda.urdf"
 EE_FRAME = "panda_hand_tcp"

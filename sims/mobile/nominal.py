@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from runtime.barrier import Array
+from runtime.barriers.barrier import Array
 
 
 def wrap_angle(a: float) -> float:

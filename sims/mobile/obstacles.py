@@ -12,8 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from runtime.barrier import Array, BodyRates
-from runtime.cbf_qp import BodyState
+from runtime.barriers.barrier import Array, BodyRates
+from runtime.control.cbf_qp import BodyState
 
 
 @dataclass(frozen=True)

@@ -17,7 +17,7 @@ from matplotlib.animation import FuncAnimation, PillowWriter  # noqa: E402
 from matplotlib.axes import Axes  # noqa: E402
 from matplotlib.patches import Polygon  # noqa: E402
 
-from runtime.polygon2d import world_vertices  # noqa: E402
+from runtime.geometry.polygon2d import world_vertices  # noqa: E402
 from sims.mobile.scenario import Scenario  # noqa: E402
 from sims.mobile.simulate import SimResult  # noqa: E402
 

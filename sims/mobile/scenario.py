@@ -14,8 +14,8 @@ from typing import Any
 
 import numpy as np
 
-from runtime.barrier import Alpha0Schedule, Array
-from runtime.polygon2d import rectangle
+from runtime.barriers.barrier import Alpha0Schedule, Array
+from runtime.geometry.polygon2d import rectangle
 from sims.mobile.nominal import LineTracker
 from sims.mobile.obstacles import CircularArcMotion
 from sims.validate import positive

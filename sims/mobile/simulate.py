@@ -24,9 +24,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from runtime.barrier import Array, CbfEvaluation
-from runtime.cbf2d import DirectionalProjectionCbf2D
-from runtime.cbf_qp import BodyState, CbfQpController, ObstacleTerm
+from runtime.barriers.barrier import Array, CbfEvaluation
+from runtime.barriers.cbf2d import DirectionalProjectionCbf2D
+from runtime.control.cbf_qp import BodyState, CbfQpController, ObstacleTerm
 from sims.mobile.scenario import Scenario
 from sims.mobile.unicycle import barrier_rates, body_state, rk4_step
 from sims.mobile.world import World

@@ -21,7 +21,8 @@ which carries no drift (f_2 = 0). The polygon also rotates with θ, so the input
     L_f h = ∂α/∂r_A · v_A + (B terms) − α̇0,
     L_g h = [∂α/∂θ_A + ∂α/∂v_A · v (−sin θ, cos θ),   ∂α/∂v_A · (cos θ, sin θ)].
 
-In :class:`runtime.barrier.BodyRates` form (columns u1, u2): position drift v_A with zero input matrix,
+In :class:`runtime.barriers.barrier.BodyRates` form (columns u1, u2): position drift v_A with zero input
+matrix,
 orientation drift 0 with input row [1, 0], velocity drift 0 with input matrix [[−v sin θ, cos θ],
 [v cos θ, sin θ]]. At v = 0 the turning input acts only through the heading term.
 
@@ -34,8 +35,8 @@ import math
 
 import numpy as np
 
-from runtime.barrier import Array, BodyRates
-from runtime.cbf_qp import BodyState
+from runtime.barriers.barrier import Array, BodyRates
+from runtime.control.cbf_qp import BodyState
 
 _ZERO2x2 = np.zeros((2, 2))
 _HEADING_INPUT = np.array([[1.0, 0.0]])

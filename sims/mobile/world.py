@@ -19,7 +19,7 @@ from collections.abc import Sequence
 
 import pymunk
 
-from runtime.barrier import Array
+from runtime.barriers.barrier import Array
 
 ROBOT_TYPE = 1
 OBSTACLE_TYPE = 2

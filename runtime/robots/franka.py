@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from runtime.errors import GeneratedCodeStale
-from runtime.library import GeneratedFunction, Library, load_library
+from runtime.native.library import GeneratedFunction, Library, load_library
 
 Array = NDArray[np.float64]
 NQ = 7
@@ -74,7 +74,7 @@ class FrankaModel:
     Parameters
     ----------
     library : Library, optional
-        Defaults to :func:`runtime.library.load_library`.
+        Defaults to :func:`runtime.native.library.load_library`.
 
     Raises
     ------

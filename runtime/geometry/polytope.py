@@ -7,7 +7,8 @@ velocity v. The body frame axes are those of the input.
 
 Hull method: every plane through three input points that has all points on one side (within a relative
 tolerance) supports the hull; distinct such planes whose on-plane points span a polygon (≥ 3 strict corners,
-found with :func:`runtime.hull.hull_indices`) are the facets. Coincident points are merged first. This is
+found with :func:`runtime.geometry.hull.hull_indices`) are the facets. Coincident points are merged first.
+This is
 O(n⁴), but every decision is a plain tolerance test (deterministic, no incremental state) and it is fast
 for the small vertex sets a CBF uses (n ≤ :data:`MAX_INPUT_POINTS`; 8 points take < 1 ms, 64 about 1 s).
 """
@@ -21,7 +22,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from runtime.errors import DegeneratePolygonError, GeometryError, NonFiniteInputError, TooManyVerticesError
-from runtime.hull import hull_indices
+from runtime.geometry.hull import hull_indices
 
 Array = NDArray[np.float64]
 

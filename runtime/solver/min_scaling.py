@@ -25,8 +25,8 @@ from runtime.errors import (
     NotConvergedError,
     TooManyVerticesError,
 )
-from runtime.library import Library, load_library
-from runtime.polygon import shape_error
+from runtime.geometry.polygon import shape_error
+from runtime.native.library import Library, load_library
 
 Array = NDArray[np.float64]
 
@@ -146,7 +146,7 @@ class MinScalingSolver:
     tol : float
         Scaled KKT tolerance.
     library : Library, optional
-        Defaults to :func:`runtime.library.load_library`.
+        Defaults to :func:`runtime.native.library.load_library`.
     """
 
     def __init__(self, max_iter: int = 50, tol: float = 1e-11, library: Library | None = None) -> None:

@@ -25,7 +25,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from runtime.polygon2d import as_ccw
+from runtime.geometry.polygon2d import as_ccw
 
 Array = NDArray[np.float64]
 
@@ -81,7 +81,7 @@ def polygon_distance(a: Array, b: Array) -> DistanceResult:
     """Minimum distance and witness points between convex CCW polygons ``a`` (N_A, 2) and ``b`` (N_B, 2) [m].
 
     See the module docstring for the method. The arrays are not validated (this is the per-step path);
-    validate shapes once, e.g. with :func:`runtime.polygon2d.as_ccw`.
+    validate shapes once, e.g. with :func:`runtime.geometry.polygon2d.as_ccw`.
     """
     return stacked_distance(np.concatenate((a, b)).view(np.complex128).ravel(), a.shape[0])
 

@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from runtime.errors import GeneratedCodeMissing, GeneratedCodeStale
-from runtime.paths import source_root
+from runtime.native.paths import source_root
 
 MANIFEST = "manifest.json"
 SUPPORTED_VERSION = 1

@@ -3,7 +3,7 @@
 Conventions: vertices are (N, 2) float64 arrays [m], counter-clockwise (CCW) when a winding matters; the body
 frame has its origin at the body's reference point (the centroid for the paper's rectangles); heading θ [rad]
 rotates the body frame into the world frame W, world vertex w = p + R(θ) v. Validation of convexity and
-degeneracy is :mod:`runtime.polygon`'s job, not this module's.
+degeneracy is :mod:`runtime.geometry.polygon`'s job, not this module's.
 """
 
 from __future__ import annotations

@@ -16,9 +16,9 @@ from typing import Any
 import numpy as np
 
 from runtime.errors import GeneratedCodeMissing, GeneratedCodeStale
-from runtime.manifest import check_generated_files, check_sources, read_manifest
-from runtime.paths import build_dir, generated_dir
-from runtime.signatures import CASADI_INT_TYPES, CASADI_REAL_TYPES, DRIVERS
+from runtime.native.manifest import check_generated_files, check_sources, read_manifest
+from runtime.native.paths import build_dir, generated_dir
+from runtime.native.signatures import CASADI_INT_TYPES, CASADI_REAL_TYPES, DRIVERS
 
 
 class GeneratedFunction:

@@ -18,8 +18,8 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from runtime.polytope import ConvexPolytope
-from runtime.rotation import exp_so3
+from runtime.geometry.polytope import ConvexPolytope
+from runtime.geometry.rotation import exp_so3
 
 Array = NDArray[np.float64]
 

@@ -15,7 +15,7 @@ D = C.c_double
 DRIVERS: dict[str, tuple[type, list]] = {
     # int min_scaling_pp(va, na, vb, nb, kappa, warm, max_iter, tol, out, grad_a, grad_b, dz_a, dz_b)
     "min_scaling_pp": (I, [P, I, P, I, D, P, I, D, P, P, P, P, P]),
-    "min_scaling_pp_call": (I, [P]),  # one MsArgs struct (see runtime/min_scaling.py)
+    "min_scaling_pp_call": (I, [P]),  # one MsArgs struct (see runtime/solver/min_scaling.py)
     "ms_args_size": (I, []),
     "min_scaling_pe": (I, [P, I, P, D, P, I, D, P, P, P, P, P]),
     "min_scaling_ee": (I, [P, P, D, P, I, D, P, P, P, P, P]),

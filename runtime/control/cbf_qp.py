@@ -51,7 +51,7 @@ import numpy as np
 import osqp
 import scipy.sparse as sp
 
-from runtime.barrier import (
+from runtime.barriers.barrier import (
     Array,
     BodyRates,
     CbfEvaluation,
@@ -104,7 +104,7 @@ DEFAULT_OSQP_SETTINGS: dict[str, Any] = {
 
 
 class Barrier(Protocol):
-    """What the controller needs from a barrier (e.g. ``runtime.cbf2d.DirectionalProjectionCbf2D``)."""
+    """What the controller needs from a barrier (e.g. ``DirectionalProjectionCbf2D``)."""
 
     def evaluate(self, pos_a: Any, orient_a: Any, vel_a: Any, pos_b: Any, orient_b: Any, vel_b: Any,
                  **kwargs: Any) -> CbfEvaluation: ...
@@ -351,8 +351,9 @@ class CbfQpController:
     ) -> StepRecord:
         """Filter u_ref given barrier evaluations already made (one per obstacle, same order as rates).
 
-        L_f h and L_g h (eq. 40) are those of :func:`runtime.barrier.lie_derivatives`, for active rows only;
-        A's rates are converted to plain floats once per step (:func:`runtime.barrier.flat_input`).
+        L_f h and L_g h (eq. 40) are those of :func:`runtime.barriers.barrier.lie_derivatives`, for active
+        rows only;
+        A's rates are converted to plain floats once per step (:func:`runtime.barriers.barrier.flat_input`).
         """
         t_q = time.perf_counter()
         t_start = t_q if t_start is None else t_start

@@ -43,7 +43,7 @@ def check_polygon(vertices: ArrayLike, name: str = "polygon") -> NDArray[np.floa
         With ``name`` in the message: too few/many vertices, NaN/inf, duplicate or collinear vertices,
         non-convex.
     """
-    from runtime.library import load_library
+    from runtime.native.library import load_library
 
     v = np.ascontiguousarray(vertices, dtype=np.float64)
     if v.ndim != 2 or v.shape[1] != 2:

@@ -21,11 +21,13 @@ Documented choices
   control step. The constraint switching off/on at the floor is of the same kind as the paper's trigger.
 * Smoothing: d in eq. 42 is sqrt(Δc² + ε²) − ε with ε = ``smoothing`` [m] (default 1 mm; conservative:
   α − 2ε/(L_A + L_B) ≤ α_ε ≤ α, so α_ε > 1 still proves the bodies disjoint).
-* α0 (eq. 37) uses the exact polygon distance d_min (:mod:`runtime.distance2d`). α̇0 is analytic by default,
+* α0 (eq. 37) uses the exact polygon distance d_min (:mod:`runtime.geometry.distance2d`). α̇0 is analytic by
+  default,
   −τ e^{−τ d_min} ḋ_min with ḋ_min from the rigid-body velocities v + ω·perp(w − p) of the witness points;
   ``alpha0_rate="finite_difference"`` gives eq. 38 instead, the forward difference over ``fd_step`` seconds
   of d_min along the same constant-velocity, constant-heading-rate motion. Like eq. 38, α̇0 is a number fed
-  into L_f h (:func:`runtime.barrier.lie_derivatives`): when A's heading rate is itself a control input (the
+  into L_f h (:func:`runtime.barriers.barrier.lie_derivatives`): when A's heading rate is itself a control
+  input (the
   unicycle's u1), pass the current command estimate; its effect on α0 is then not part of L_g h.
 
 Pipelines
@@ -34,7 +36,8 @@ Pipelines
 ``<model>_dp2d_call`` (``codegen/csrc/dp2d.c``) on a preallocated struct does the whole evaluation (world
 vertices, exact d_min with witness points, α0, α̇0, trigger, floor, the generated seg2d); Python copies the
 state in and builds the record. ``backend="python"`` (and ``evaluate_reference`` on either backend) is the
-NumPy reference of the same definitions (:mod:`runtime.distance2d` for d_min, the generated or an injected
+NumPy reference of the same definitions (:mod:`runtime.geometry.distance2d` for d_min, the generated or an
+injected
 ``seg2d`` for α); the two agree to rounding (tests/test_dp2d.py).
 """
 
@@ -49,11 +52,11 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from runtime.barrier import Alpha0Schedule, BodyGradient, CbfEvaluation, fast_record
-from runtime.distance2d import DistanceResult, distance_rate, stacked_distance
+from runtime.barriers.barrier import Alpha0Schedule, BodyGradient, CbfEvaluation, fast_record
 from runtime.errors import GeneratedCodeStale, GeometryError, NonFiniteInputError, ProjectionError
-from runtime.polygon import check_polygon
-from runtime.polygon2d import as_ccw, pad_vertices
+from runtime.geometry.distance2d import DistanceResult, distance_rate, stacked_distance
+from runtime.geometry.polygon import check_polygon
+from runtime.geometry.polygon2d import as_ccw, pad_vertices
 
 Array = NDArray[np.float64]
 #: Generated-function protocol: the 11 dense inputs of ``<model>_seg2d`` (column-major flat) in order, returns
@@ -197,10 +200,10 @@ class DirectionalProjectionCbf2D:
 
     def _bind_pipeline(self, lib: Any) -> None:
         """The C pipeline: its function, struct (size-checked against the library) and buffers."""
-        fn = lib.driver("dp2d_call")  # typed from runtime/signatures.py; raises GeneratedCodeStale if absent
+        fn = lib.driver("dp2d_call")  # typed by native/signatures.py; GeneratedCodeStale if absent
         size = lib.driver("dp2d_args_size")()
         if size != C.sizeof(_Dp2dArgs):
-            raise GeneratedCodeStale("dp2d_args layout differs between the library and runtime/cbf2d.py; "
+            raise GeneratedCodeStale("dp2d_args layout differs between the library and barriers/cbf2d.py; "
                                      "run `make generate && make build`", c=size, python=C.sizeof(_Dp2dArgs))
         self._x = np.zeros(12)  # p_A, θ_A, v_A, ω_A, p_B, θ_B, v_B, ω_B (dp2d.h)
         self._out = np.zeros(_OUT_SIZE)
@@ -272,7 +275,7 @@ class DirectionalProjectionCbf2D:
         h, alpha, alpha0, alpha0_dot, d_min, active = self._out_head.tolist()
         g = self._out_grad.copy()  # zero when inactive unless gradients="always" (the C pipeline clears it)
         timings = {"c_us": 1e6 * (t2 - t1), "total_us": 1e6 * (time.perf_counter() - t0)} if timed else {}
-        # fast_record: three records per obstacle and step, every field given here (runtime.barrier).
+        # fast_record: three records per obstacle and step, every field given here (runtime.barriers.barrier).
         return fast_record(CbfEvaluation, {
             "h": h, "alpha": alpha, "alpha0": alpha0, "alpha0_dot": alpha0_dot, "d_min": d_min,
             "active": active != 0.0,
@@ -432,7 +435,7 @@ def _zero_gradient() -> BodyGradient:
 
 def _library() -> Any:
     """The checked compiled library (lazy import: the class is usable with an injected function)."""
-    from runtime.library import load_library
+    from runtime.native.library import load_library
 
     return load_library()
 

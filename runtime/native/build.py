@@ -1,4 +1,4 @@
-"""``python -m runtime.build``: compile ``generated/`` into the shared library (``make build``).
+"""``python -m runtime.native.build``: compile ``generated/`` into the shared library (``make build``).
 
 Needs a C compiler, not CasADi. The compiler and flags come from the manifest; a compile error always raises
 :class:`BuildError` with the compiler's full output. The library is written atomically.
@@ -15,8 +15,8 @@ import time
 from pathlib import Path
 
 from runtime.errors import BuildError
-from runtime.manifest import check_generated_files, read_manifest
-from runtime.paths import build_dir, generated_dir
+from runtime.native.manifest import check_generated_files, read_manifest
+from runtime.native.paths import build_dir, generated_dir
 
 
 def library_path(man: dict, out_dir: Path | None = None) -> Path:
@@ -53,7 +53,7 @@ def build(gen_dir: Path | None = None, out_dir: Path | None = None, cc: str | No
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m runtime.build", description=__doc__)
+    p = argparse.ArgumentParser(prog="python -m runtime.native.build", description=__doc__)
     p.add_argument("--generated", type=Path, default=None)
     p.add_argument("--out", type=Path, default=None)
     args = p.parse_args(argv)

@@ -2,7 +2,7 @@
 
 One evaluation:
 
-1. d_min, witness points and α0 = exp(−τ d_min) + δ (eq. 37) by GJK (:mod:`runtime.distance3d`); α̇0
+1. d_min, witness points and α0 = exp(−τ d_min) + δ (eq. 37) by GJK (:mod:`runtime.geometry.distance3d`); α̇0
    analytic from the witness points or by the forward difference of eq. 38.
 2. One C call (``<model>_dp3d_call``, ``codegen/csrc/dp3d.c``): both vertex sets projected along
    v_rel = v_B − v_A (eqs. 33–35, generated from ``codegen/projection3d.py``), their 2D hulls
@@ -19,8 +19,9 @@ Activity (eq. 36): the barrier is imposed iff ⟨x_rel, v_rel⟩ ≤ 0 (B approa
 
 Hull choice is piecewise constant: the gradients are those of α* with the current hull vertex sets held
 fixed (exact between hull switches, one-sided at a switch, where α* can jump by at most ln(N)/κ; see
-:mod:`runtime.hull`). The projection frame's branch switch (u_z = −1/2) does not affect α* or its gradient
-(in-plane rotation invariance, :mod:`runtime.rotation`).
+:mod:`runtime.geometry.hull`). The projection frame's branch switch (u_z = −1/2) does not affect α* or its
+gradient
+(in-plane rotation invariance, :mod:`runtime.geometry.rotation`).
 
 Head-on approach: when the projected centroids (nearly) coincide (v_rel ∥ x_rel for centrally symmetric
 bodies) the assumption c_A ≠ c_B of Lemma 2 fails; α* is then at most ln(N)/κ (the LSE value at the common
@@ -28,7 +29,7 @@ centre, so h < 0: deep in the unsafe set), λ sits at its bound and the solver t
 (~50 Newton iterations, ~100 µs). Results stay finite; the next solve starts cold.
 
 Conventions: W frame, SI units, poses (r, ᵂR_body) with r the body centroid (:class:`ConvexPolytope`
-frames), ω a world-frame rotation perturbation R ← exp([ω]×) R (see :mod:`runtime.barrier`).
+frames), ω a world-frame rotation perturbation R ← exp([ω]×) R (see :mod:`runtime.barriers.barrier`).
 """
 
 from __future__ import annotations
@@ -41,8 +42,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from runtime.barrier import Alpha0Schedule, BodyGradient, CbfEvaluation
-from runtime.distance3d import PairDistance
+from runtime.barriers.barrier import Alpha0Schedule, BodyGradient, CbfEvaluation
 from runtime.errors import (
     DegeneratePolygonError,
     GeneratedCodeStale,
@@ -52,9 +52,10 @@ from runtime.errors import (
     NotConvergedError,
     TooManyVerticesError,
 )
-from runtime.hull import DEFAULT_REL_TOL
-from runtime.library import Library, load_library
-from runtime.polytope import ConvexPolytope
+from runtime.geometry.distance3d import PairDistance
+from runtime.geometry.hull import DEFAULT_REL_TOL
+from runtime.geometry.polytope import ConvexPolytope
+from runtime.native.library import Library, load_library
 
 Array = NDArray[np.float64]
 
@@ -86,14 +87,14 @@ class DirectionalProjectionCbf3D:
     max_iter, tol : int, float
         α* solver iteration cap and scaled KKT tolerance.
     hull_tol : float
-        Relative tolerance of the 2D hull (:mod:`runtime.hull`).
+        Relative tolerance of the 2D hull (:mod:`runtime.geometry.hull`).
     warm_start : bool
         Start each α* solve from the previous solution (z in plane coordinates, λ).
     record_timings : bool
         Fill ``CbfEvaluation.timings`` with wall times [s]: ``c`` (input copies and the C pipeline call),
         ``gjk`` (coal distance, α0 and α̇0) and ``total`` (including building the records).
     library : Library, optional
-        Defaults to :func:`runtime.library.load_library`.
+        Defaults to :func:`runtime.native.library.load_library`.
     gradients : {"when_active", "always"}
         ``"always"`` returns the analytic gradients whenever |v_rel| ≥ ``v_floor``, also where the eq. 36
         trigger is off, for callers that impose the constraint by a rule of their own (e.g. a latch on a
@@ -327,9 +328,9 @@ def _bind_pipeline(lib: Library) -> C._CFuncPtr:
         raise GeneratedCodeStale(
             "the generated code lacks the 3D projection: add 'codegen.projection3d' to codegen/registry.py, "
             "then run `make generate && make build`", library=str(lib.path))
-    fn = lib.driver("dp3d_call")  # typed from runtime/signatures.py; raises GeneratedCodeStale if absent
+    fn = lib.driver("dp3d_call")  # typed by native/signatures.py; GeneratedCodeStale if absent
     size = lib.driver("dp3d_args_size")
     if size() != C.sizeof(_Dp3dArgs):
-        raise GeneratedCodeStale("dp3d_args layout differs between the library and runtime/cbf3d.py; "
+        raise GeneratedCodeStale("dp3d_args layout differs between the library and barriers/cbf3d.py; "
                                  "run `make generate && make build`", c=size(), python=C.sizeof(_Dp3dArgs))
     return fn

@@ -2,10 +2,11 @@
 
 ``DirectionalProjectionCbf(shape_a, shape_b, kappa=…, tau=…, delta=…)`` builds the 2D barrier (eq. 42,
 polygons given as (N, 2) body-frame vertices) or the 3D one (eqs. 33–36, polyhedra given as (K, 3)
-body-frame vertex sets or :class:`runtime.polytope.ConvexPolytope`) and forwards ``evaluate``.
+body-frame vertex sets or :class:`runtime.geometry.polytope.ConvexPolytope`) and forwards ``evaluate``.
 
-State conventions are those of :mod:`runtime.barrier` (world frame, SI units); see the docstrings of
-:class:`runtime.cbf2d.DirectionalProjectionCbf2D` and :class:`runtime.cbf3d.DirectionalProjectionCbf3D`
+State conventions are those of :mod:`runtime.barriers.barrier` (world frame, SI units); see the docstrings of
+:class:`runtime.barriers.cbf2d.DirectionalProjectionCbf2D` and
+:class:`runtime.barriers.cbf3d.DirectionalProjectionCbf3D`
 for the exact ``evaluate`` arguments.
 """
 
@@ -16,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from runtime.barrier import Alpha0Schedule, CbfEvaluation
+from runtime.barriers.barrier import Alpha0Schedule, CbfEvaluation
 from runtime.errors import GeometryError
 
 
@@ -49,14 +50,14 @@ class DirectionalProjectionCbf:
             raise GeometryError("shapes A and B must both be 2D or both 3D")
         self.dim = dim
         if dim == 2:
-            from runtime.cbf2d import DirectionalProjectionCbf2D
+            from runtime.barriers.cbf2d import DirectionalProjectionCbf2D
 
             schedule = Alpha0Schedule(tau=tau, delta=0.0 if delta is None else delta, constant=alpha0)
             self.impl: Any = DirectionalProjectionCbf2D(shape_a, shape_b, schedule, **options)
         else:
-            from runtime.cbf3d import DirectionalProjectionCbf3D
-            from runtime.library import load_library
-            from runtime.polytope import ConvexPolytope
+            from runtime.barriers.cbf3d import DirectionalProjectionCbf3D
+            from runtime.geometry.polytope import ConvexPolytope
+            from runtime.native.library import load_library
 
             n_max = load_library().n_max
             d = math.log(n_max) / kappa if delta is None else delta

@@ -1,0 +1,1 @@
+"""Robot models generated to C (the Franka Panda of Simulation 2)."""
