@@ -1,15 +1,14 @@
 """``python -m bench --out DIR [--quick]``: run every benchmark once, write ``DIR/bench.json`` and
 ``DIR/bench.md`` and print the Markdown table.
 
-``--quick`` uses tiny repetition counts (smoke test; numbers are not meaningful). The CBF and controller
-benchmarks are hooks: each runs only if its module exists and records an error string instead of stopping
-the run when it fails (e.g. a module still being written).
+``--quick`` uses tiny repetition counts (smoke test; numbers are not meaningful). A benchmark that raises
+does not hide the others: its section records the error and traceback, every other section still runs, the
+report is written, and the command then exits with status 1 naming the failed sections.
 """
 
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import json
 import math
 import os
@@ -22,18 +21,11 @@ from pathlib import Path
 from typing import Any
 
 
-def _hook(modules: tuple[str, ...], run: Callable[[], dict[str, Any]]) -> dict[str, Any]:
-    """Run one optional benchmark: ``skipped`` if a module is absent, ``error`` if it raises."""
-    for mod in modules:
-        try:
-            found = importlib.util.find_spec(mod) is not None
-        except (ImportError, ValueError):
-            found = False
-        if not found:
-            return {"skipped": f"module {mod} not found"}
+def _hook(run: Callable[[], dict[str, Any]]) -> dict[str, Any]:
+    """Run one benchmark; an exception is recorded as ``error`` (and fails the command, see ``main``)."""
     try:
         return run()
-    except Exception as exc:  # noqa: BLE001 - one unfinished module must not stop the report
+    except Exception as exc:  # noqa: BLE001 - recorded, reported and turned into exit status 1 by main()
         return {"error": f"{type(exc).__name__}: {exc}", "traceback": traceback.format_exc(limit=8)}
 
 
@@ -41,22 +33,21 @@ def hook_cbf2d(quick: bool) -> dict[str, Any]:
     """Per-call time of ``DirectionalProjectionCbf2D.evaluate`` (``bench.cbf_bench.bench_cbf2d``)."""
     from bench.cbf_bench import bench_cbf2d
 
-    return _hook(("runtime.barriers.cbf2d",), lambda: bench_cbf2d(*((20, 1) if quick else (1000, 5))))
+    return _hook(lambda: bench_cbf2d(*((20, 1) if quick else (1000, 5))))
 
 
 def hook_cbf3d(quick: bool) -> dict[str, Any]:
     """Per-call time of ``DirectionalProjectionCbf3D.evaluate`` (``bench.cbf_bench.bench_cbf3d``)."""
     from bench.cbf_bench import bench_cbf3d
 
-    return _hook(("runtime.barriers.cbf3d",), lambda: bench_cbf3d(*((10, 1) if quick else (300, 5))))
+    return _hook(lambda: bench_cbf3d(*((10, 1) if quick else (300, 5))))
 
 
 def hook_controller(quick: bool) -> dict[str, Any]:
     """Per-step controller time and wall time of the mobile scenario (``bench.controller_bench``)."""
     from bench.controller_bench import WALL_TARGET_DURATION_S, bench_controller
 
-    return _hook(("sims.mobile", "sims.mobile.simulate"),
-                 lambda: bench_controller(0.2 if quick else WALL_TARGET_DURATION_S))
+    return _hook(lambda: bench_controller(0.2 if quick else WALL_TARGET_DURATION_S))
 
 
 def _timer_overhead_ns(n: int = 2000) -> float:
@@ -124,6 +115,11 @@ def main(argv: list[str] | None = None) -> int:
     (args.out / "bench.md").write_text(md)
     print(md)
     print(f"wrote {args.out / 'bench.json'} and {args.out / 'bench.md'}")
+    failed = [name for name, section in res.items() if isinstance(section, dict) and "error" in section]
+    if failed:
+        for name in failed:
+            print(f"benchmark {name} failed: {res[name]['error']}\n{res[name]['traceback']}", file=sys.stderr)
+        return 1
     return 0
 
 

@@ -102,9 +102,8 @@ def _cbf_rows(res: dict[str, Any]) -> list[list[str]]:
                      f"{ctl['timing_us']['qp'].get('p50', 0):.3g} µs"])
     for key, label in (("cbf2d", "2D CBF"), ("cbf3d", "3D CBF"), ("controller", "controller")):
         blk = res.get(key) or {}
-        if "error" in blk or "skipped" in blk:
-            rows.append([label, "–", "–", f"{'error' if 'error' in blk else 'skipped'}: "
-                                          f"{blk.get('error', blk.get('skipped'))}"])
+        if "error" in blk:
+            rows.append([label, "–", "–", f"error: {blk['error']}"])
     return rows
 
 

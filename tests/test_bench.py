@@ -46,11 +46,24 @@ def test_conic_form_matches_the_runtime(solver):
 
 def test_hooks_record_errors_instead_of_raising():
     def boom() -> dict:
-        raise RuntimeError("still being written")
+        raise RuntimeError("broken benchmark")
 
-    assert _hook(("json",), boom)["error"] == "RuntimeError: still being written"
-    assert "skipped" in _hook(("runtime.no_such_module_xyz",), boom)
-    assert _hook(("json",), lambda: {"ok": 1}) == {"ok": 1}
+    failed = _hook(boom)
+    assert failed["error"] == "RuntimeError: broken benchmark" and "boom" in failed["traceback"]
+    assert _hook(lambda: {"ok": 1}) == {"ok": 1}
+
+
+def test_a_failing_benchmark_fails_the_command(tmp_path, monkeypatch, lib, capsys):
+    """A benchmark that raises is reported in the table and makes ``python -m bench`` exit 1."""
+    import bench.__main__ as bm
+
+    def broken(quick: bool) -> dict:
+        return bm._hook(lambda: 1 / 0)
+
+    monkeypatch.setattr(bm, "hook_controller", broken)
+    assert bm.main(["--out", str(tmp_path), "--quick"]) == 1
+    assert "benchmark controller failed: ZeroDivisionError" in capsys.readouterr().err
+    assert "error" in json.loads((tmp_path / "bench.json").read_text())["controller"]
 
 
 @pytest.fixture(scope="module")

@@ -8,13 +8,13 @@ from pathlib import Path
 
 import pytest
 
-# each test compiles the whole library (~5 s)
-pytestmark = pytest.mark.slow
-
 from runtime.errors import BuildError, GeneratedCodeMissing, GeneratedCodeStale
 from runtime.native.build import build
 from runtime.native.library import Library
 from runtime.native.paths import REPO_ROOT
+
+# each test compiles the whole library (~5 s)
+pytestmark = pytest.mark.slow
 
 
 @pytest.fixture
