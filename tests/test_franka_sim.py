@@ -127,7 +127,8 @@ def test_metrics_regression(scenario, with_cbf, without_cbf) -> None:
 
 def test_without_the_alpha0_margin_the_block_touches(scenario, model, reference) -> None:
     """δ = ln(6)/κ (eq. 22 offset only) instead of the shipped margin δ = 0.5: the referee sees contact."""
-    sc = replace(scenario, alpha0=Alpha0Schedule(tau=scenario.alpha0.tau, delta=math.log(6) / scenario.kappa))
+    sc = replace(scenario, cbf=replace(scenario.cbf, delta=None))  # the default δ = lse_offset(6, κ)
+    assert sc.alpha0 == Alpha0Schedule(tau=scenario.alpha0.tau, delta=math.log(6) / scenario.cbf.kappa)
     r = simulate(sc, use_cbf=True, model=model, reference=reference)
     assert r.distance.min() <= 0.0
 
@@ -149,17 +150,17 @@ def _fd_gradient_a(cbf, pa, ra, va, w, pb, vb) -> np.ndarray:
 def test_latch_gets_analytic_gradients_where_eq36_is_off(scenario) -> None:
     """With ``gradients="always"`` the barrier returns ∂α*/∂x where eq. 36 is off, matching central
     differences; that is what the latch imposes there."""
-    a, b = ConvexPolytope.box(*scenario.block_size), ConvexPolytope.box(*scenario.obstacle_size)
-    cbf = DirectionalProjectionCbf3D(a, b, scenario.kappa, scenario.alpha0, hull_tol=scenario.hull_tol,
-                                     gradients="always")
-    plain = DirectionalProjectionCbf3D(a, b, scenario.kappa, scenario.alpha0, hull_tol=scenario.hull_tol)
+    a, b = ConvexPolytope.box(*scenario.block.size), ConvexPolytope.box(*scenario.obstacle.size)
+    kappa, hull_tol = scenario.cbf.kappa, scenario.cbf.hull_tol
+    cbf = DirectionalProjectionCbf3D(a, b, kappa, scenario.alpha0, hull_tol=hull_tol, gradients="always")
+    plain = DirectionalProjectionCbf3D(a, b, kappa, scenario.alpha0, hull_tol=hull_tol)
     rng = np.random.default_rng(3)
     checked = {True: 0, False: 0}
     while min(checked.values()) < 3:
         pa = np.array([0.33, 0.06, 0.5]) + rng.normal(0, 0.02, 3)
         ra = exp_so3(rng.normal(0, 0.3, 3)) @ np.diag([1.0, -1.0, -1.0])
         va, w = rng.normal(0, 0.3, 3), rng.normal(0, 0.2, 3)
-        pb, z = scenario.obstacle_position, np.zeros(3)
+        pb, z = scenario.obstacle.position, np.zeros(3)
         ev = cbf.evaluate(pa, ra, va, pb, np.eye(3), z, omega_a=w)
         ref = plain.evaluate(pa, ra, va, pb, np.eye(3), z, omega_a=w)
         assert ev.active == ref.active and ev.alpha == pytest.approx(ref.alpha, rel=1e-9)
@@ -172,9 +173,9 @@ def test_latch_gets_analytic_gradients_where_eq36_is_off(scenario) -> None:
 
 
 def test_latch_rules(scenario) -> None:
-    a, b = ConvexPolytope.box(*scenario.block_size), ConvexPolytope.box(*scenario.obstacle_size)
-    cbf = DirectionalProjectionCbf3D(a, b, scenario.kappa, scenario.alpha0)
-    pb = scenario.obstacle_position
+    a, b = ConvexPolytope.box(*scenario.block.size), ConvexPolytope.box(*scenario.obstacle.size)
+    cbf = DirectionalProjectionCbf3D(a, b, scenario.cbf.kappa, scenario.alpha0)
+    pb = scenario.obstacle.position
     # Moving past the cube's side, centroids separating: eq. 36 is off.
     z, eye = np.zeros(3), np.eye(3)
     ev = cbf.evaluate(pb + [0.15, 0.02, 0.0], eye, np.array([0.0, 0.2, 0.0]), pb, eye, z)
@@ -205,8 +206,8 @@ def test_plant_holds_still_under_gravity_compensation(scenario, model) -> None:
 
 
 def test_referee_signed_distance(scenario) -> None:
-    ref = Referee(scenario.block_size, scenario.obstacle_size)
-    pb = scenario.obstacle_position
+    ref = Referee(scenario.block.size, scenario.obstacle.size)
+    pb = scenario.obstacle.position
     assert ref.distance(pb + [0.2, 0.0, 0.0], np.eye(3), pb, np.eye(3)) == pytest.approx(0.2 - 0.08 - 0.06)
     assert ref.distance(pb + [0.1, 0.0, 0.0], np.eye(3), pb, np.eye(3)) < 0.0
 

@@ -65,9 +65,10 @@ def test_cbf_run_keeps_h_nonnegative_where_active(with_cbf) -> None:
 
 def test_cbf_changes_the_input_only_where_constrained(scenario, with_cbf) -> None:
     free = ~with_cbf.active.any(axis=1)
-    clipped = np.clip(with_cbf.u_ref[free], scenario.u_min, scenario.u_max)  # the box-only QP, W diagonal
+    u_min, u_max = scenario.qp.u_min, scenario.qp.u_max
+    clipped = np.clip(with_cbf.u_ref[free], u_min, u_max)  # the box-only QP, W diagonal
     np.testing.assert_allclose(with_cbf.u[free], clipped, atol=1e-5)
-    all_clipped = np.clip(with_cbf.u_ref, scenario.u_min, scenario.u_max)
+    all_clipped = np.clip(with_cbf.u_ref, u_min, u_max)
     moved = np.linalg.norm(with_cbf.u - all_clipped, axis=1) > 1e-3
     assert moved.sum() > 100 and np.all(with_cbf.active[moved].any(axis=1))
 
@@ -188,7 +189,7 @@ def test_headon_stress_case_with_the_paper_trigger_collides() -> None:
     """The documented limitation of eq. 36: the constraint switches off while the bodies pass side by side."""
     sc = load_scenario(HEADON)
     m = compute_metrics(sc, simulate(sc, use_cbf=True), scenario_path=str(HEADON))
-    assert sc.trigger == "centroid"
+    assert sc.trigger.mode == "centroid"
     assert m["collided"]
     first = m["obstacles"]["oncoming"]["negative_activations"][0]
     assert first["h_start"] < -0.05 and first["recovered_after_s"] is not None  # h recovers before the pass
@@ -198,7 +199,7 @@ def test_headon_stress_case_with_the_latched_trigger_is_safe() -> None:
     sc = load_scenario(HEADON_LATCHED)
     r = simulate(sc, use_cbf=True)
     m = compute_metrics(sc, r, scenario_path=str(HEADON_LATCHED))
-    assert sc.trigger == "latched"
+    assert sc.trigger.mode == "latched"
     assert not m["collided"] and m["collisions"] == 0
     assert m["min_distance"]["oncoming"] > 0.1
     (act,) = m["obstacles"]["oncoming"]["negative_activations"]  # the head-on start, as without the latch

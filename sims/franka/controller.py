@@ -94,22 +94,24 @@ class Controller:
 
     def __init__(self, sc: Scenario, model: FrankaModel, use_cbf: bool = True) -> None:
         self.sc, self.model, self.use_cbf = sc, model, use_cbf
-        self.block = ConvexPolytope.box(*sc.block_size)
-        self.cube = ConvexPolytope.box(*sc.obstacle_size)
+        self.block = ConvexPolytope.box(*sc.block.size)
+        self.cube = ConvexPolytope.box(*sc.obstacle.size)
         cbf = DirectionalProjectionCbf3D(
-            self.block, self.cube, sc.kappa, sc.alpha0, v_floor=sc.v_floor,
-            alpha0_rate=sc.alpha0_rate, hull_tol=sc.hull_tol,  # type: ignore[arg-type]
-            gradients="always",  # the latch imposes h where eq. 36 is off: it needs ∂α*/∂x there too
+            self.block, self.cube, sc.cbf.kappa, sc.alpha0, v_floor=sc.cbf.v_floor,
+            alpha0_rate=sc.cbf.alpha0_rate, hull_tol=sc.cbf.hull_tol,
+            gradients=sc.gradients,  # "always" when latched: the latch imposes h where eq. 36 is off
         )
-        self.barrier = LatchedBarrier(cbf, sc.alpha0, sc.release_cosine, sc.release_speed, mode=sc.trigger)
-        self._bound = sc.wrench_max
-        self.qp = CbfQpController(-self._bound, self._bound, weights=sc.weights, gamma=sc.gamma,
-                                  max_constraints=1, slack_linear=sc.slack_linear,
-                                  slack_quadratic=sc.slack_quadratic)
-        self.obstacle = BodyState(sc.obstacle_position.copy(), np.eye(3), np.zeros(3))
+        tr, qp = sc.trigger, sc.qp
+        self.barrier = LatchedBarrier(cbf, sc.alpha0, tr.release_cosine, tr.release_speed, mode=tr.mode)
+        self._bound = qp.wrench_max
+        self.qp = CbfQpController(-self._bound, self._bound, weights=qp.weights, gamma=qp.gamma,
+                                  max_constraints=1, slack_linear=qp.slack_linear,
+                                  slack_quadratic=qp.slack_quadratic)
+        self.obstacle = BodyState(sc.obstacle.position.copy(), np.eye(3), np.zeros(3))
         self._obstacle_rates = BodyRates(_ZERO3, _ZERO3, _ZERO3)
-        self._kp, self._kd = 1.0 + sc.k1 * sc.k2, sc.k1 + sc.k2
-        self._fade = math.exp(-sc.dt / sc.fade_time) if sc.fade_time > 0 else 0.0
+        k1, k2 = sc.task.k1, sc.task.k2
+        self._kp, self._kd = 1.0 + k1 * k2, k1 + k2
+        self._fade = math.exp(-sc.dt / qp.fade_time) if qp.fade_time > 0 else 0.0
         self._correction = np.zeros(6)
 
     def nominal_torque(self, terms: FrankaTerms, q: Array, dq: Array, q_d: Array, dq_d: Array,
@@ -143,7 +145,7 @@ class Controller:
             drift = BodyRates(terms.twist[:3], terms.twist[3:], terms.acc_drift[:3])
             inp = BodyRates(_ZERO36, _ZERO36, terms.lam_inv[:3, :])
             brake = terms.lam @ (-BRAKE_GAIN * terms.twist) + terms.mu + terms.p
-            row = replace(ev, h=ev.h - self.sc.h_margin)
+            row = replace(ev, h=ev.h - self.sc.cbf.h_margin)
             rec = self.qp.step_evaluations(f_ref, [row], drift, [self._obstacle_rates], inp, u_brake=brake,
                                            barrier_time=t2 - tb)
             f = rec.u

@@ -33,11 +33,11 @@ def _box_faces(shape: ConvexPolytope, pos: np.ndarray, rot: np.ndarray) -> list[
 def _scene3d(ax, sc: Scenario, r: SimResult, plant: PandaPlant, k: int, title: str) -> None:
     joints = plant.joint_positions(r.q[k])
     ax.plot(*np.vstack([[0, 0, 0], joints]).T, "-o", color="0.3", lw=3, ms=3)
-    block = ConvexPolytope.box(*sc.block_size)
-    cube = ConvexPolytope.box(*sc.obstacle_size)
+    block = ConvexPolytope.box(*sc.block.size)
+    cube = ConvexPolytope.box(*sc.obstacle.size)
     ax.add_collection3d(Poly3DCollection(_box_faces(block, r.block_pos[k], r.block_rot[k]), facecolor=BLOCK,
                                          edgecolor="k", alpha=0.8, lw=0.5))
-    ax.add_collection3d(Poly3DCollection(_box_faces(cube, sc.obstacle_position, np.eye(3)), facecolor=CUBE,
+    ax.add_collection3d(Poly3DCollection(_box_faces(cube, sc.obstacle.position, np.eye(3)), facecolor=CUBE,
                                          edgecolor="k", alpha=0.6, lw=0.5))
     ax.plot(*r.block_pos[: k + 1].T, color=PATH, lw=1)
     ax.set(xlim=(-0.1, 0.5), ylim=(-0.2, 0.4), zlim=(0.0, 0.8), xlabel="x [m]", ylabel="y [m]",
@@ -61,17 +61,17 @@ def figure_scene(sc: Scenario, r: SimResult, path: Path, snapshot_time: float = 
     for idx, (label, xy) in enumerate((("(c) actual block-centre path (top view)", r.block_pos),
                                        (f"(d) tracking reference: arc r = {sc.radius:.2f} m", r.x_ref))):
         ax = fig.add_subplot(2, 2, 3 + idx)
-        _top_rect(ax, sc.obstacle_size, sc.obstacle_position, np.eye(3), color=CUBE, lw=2)
-        ax.fill(*(sc.obstacle_position[:2] + np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]])
-                  * sc.obstacle_size[:2] / 2).T, color=CUBE, alpha=0.3)
+        _top_rect(ax, sc.obstacle.size, sc.obstacle.position, np.eye(3), color=CUBE, lw=2)
+        ax.fill(*(sc.obstacle.position[:2] + np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]])
+                  * sc.obstacle.size[:2] / 2).T, color=CUBE, alpha=0.3)
         if idx == 0:
             for k in np.linspace(0, len(r.t) - 1, 9).astype(int):
-                _top_rect(ax, sc.block_size, r.block_pos[k], r.block_rot[k], color=BLOCK, lw=0.8)
+                _top_rect(ax, sc.block.size, r.block_pos[k], r.block_rot[k], color=BLOCK, lw=0.8)
             ax.plot(*r.x_ref[:, :2].T, "--", color=REF, lw=1, label="reference arc")
             ax.plot(*xy[:, :2].T, color=PATH, lw=1.5, label="block centre")
         else:
             for k in np.linspace(0, len(r.t) - 1, 9).astype(int):
-                _top_rect(ax, sc.block_size, r.x_ref[k], r.block_rot[0], color=BLOCK, lw=0.8)
+                _top_rect(ax, sc.block.size, r.x_ref[k], r.block_rot[0], color=BLOCK, lw=0.8)
             ax.plot(*xy[:, :2].T, "--", color=REF, lw=1.5, label="reference arc")
         ax.set(xlabel="x [m]", ylabel="y [m]", title=label, aspect="equal")
         ax.legend(loc="lower left", fontsize=8)

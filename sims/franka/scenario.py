@@ -1,151 +1,198 @@
-"""Scenario file of Simulation 2 (``scenario.json`` next to this module) as a validated dataclass.
+"""Scenario schema of Simulation 2 (``scenario.json`` next to this module, variants via ``extends``).
 
-Units in the file: metres, seconds, degrees for the joint angles and the arc sweep; the ``notes`` entry of
-the shipped file explains every field. Frames: W = the robot base ``panda_link0`` (z up).
+The shared sections (``cbf``: :class:`sims.config.SpatialCbfConfig`, ``qp``, ``trigger``, ``dt``,
+``duration``) are documented in :mod:`sims.config.sections`; this module adds the robot, the block, the
+obstacle and the task. Units in the file: metres, seconds, degrees for the joint angles and the arc sweep.
+
+Frames: W = the robot base ``panda_link0`` (z up). The block's centroid and axes are the TCP frame
+``panda_hand_tcp`` (block x along TCP x, the block's y side between the fingers along TCP y); the cube is
+axis-aligned in W. At the shipped q0 the TCP is at (0.307, 0, 0.487) m with axes diag(1, −1, −1).
+
+Shipped values that depart from the defaults, both measured: ``cbf.delta`` = 0.5 is a margin (with the
+default ln(6)/κ the block touches the cube); ``cbf.hull_tol`` = 0.005 drops projected edges shorter than
+0.5 % of the hull's bounding-box diagonal, which removes the LogSumExp artefact of near-degenerate hexagons
+(velocity almost parallel to a box face) that makes α* locally maximal there and traps the CBF-QP.
 """
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from runtime.barriers.barrier import Alpha0Schedule, Array
-from sims.trigger import TRIGGERS
-from sims.validate import nonnegative, positive, vector
+from sims.config import QpConfig, ScenarioBase, SpatialCbfConfig, Vector, number, vector
 
 DEFAULT_SCENARIO = Path(__file__).with_name("scenario.json")
-#: Vertices of the largest projection of a box (a hexagon): δ = ln(6)/κ by default (eq. 22).
+#: Vertices of the largest projection of a box (a hexagon): the N of the default δ = ln(N)/κ (eq. 22).
 HEXAGON = 6
 
 
-@dataclass(frozen=True)
-class Scenario:
-    """Everything one run needs (see ``scenario.json`` and its ``notes``).
+@dataclass(frozen=True, kw_only=True)
+class Robot:
+    """The Panda's initial configuration (section ``robot``); joint velocities start at zero.
 
     Attributes
     ----------
-    dt, duration : float
-        Control/integration step and run length [s].
-    q0 : (7,) array
-        Initial joint angles [rad] (velocities start at zero).
-    block_size, obstacle_size : (3,) arrays
-        Full side lengths [m] of the grasped block (TCP axes) and of the cube (W axes).
-    obstacle_position : (3,) array
-        Cube centre in W [m] (static).
-    radius, sweep, move_time : float
-        Arc radius [m], swept angle [rad], duration of the motion [s].
-    clik_gain, posture_gain, k1, k2 : float
-        Differential-IK gains [1/s] and backstepping gains k1, k2 [1/s] of eq. 43.
-    kappa, gamma, h_margin, v_floor : float
-        LSE sharpness (eq. 23); Γ(h) = γ h [1/s] (eq. 41); tightening ε of the QP row (the condition is
-        imposed on h − ε); speed floor of the trigger [m/s].
-    hull_tol : float
-        Relative tolerance of the projected 2D hulls (``runtime.geometry.hull``).
-    trigger, release_cosine, release_speed : str, float, float
-        Where the constraint is imposed (:mod:`sims.trigger`).
-    alpha0_rate : str
-        α̇0 analytic or by eq. 38.
-    alpha0 : Alpha0Schedule
-        α0 = exp(−τ d_min) + δ (eq. 37), τ [1/m].
-    force_max, moment_max : float
-        Box on the task wrench [N], [N m].
-    weights : (6,) array
-        Diagonal of W in ‖F − F_ref‖²_W.
-    fade_time : float
-        Time constant [s] of the fade-out of the CBF correction where the constraint is not imposed.
-    slack_linear, slack_quadratic : float
-        Penalties of the relaxed QP (``runtime.control.cbf_qp``).
-    raw : dict
-        The file as read.
+    q0_deg : (7,) array
+        Initial joint angles [deg].
     """
 
-    dt: float
-    duration: float
-    q0: Array
-    block_size: Array
-    obstacle_size: Array
-    obstacle_position: Array
-    radius: float
-    sweep: float
-    move_time: float
-    clik_gain: float
-    posture_gain: float
-    k1: float
-    k2: float
-    kappa: float
-    gamma: float
-    h_margin: float
-    v_floor: float
-    hull_tol: float
-    trigger: str
-    release_cosine: float
-    release_speed: float
-    alpha0_rate: str
-    alpha0: Alpha0Schedule
-    force_max: float
-    moment_max: float
-    weights: Array
-    fade_time: float
-    slack_linear: float
-    slack_quadratic: float
-    raw: dict[str, Any]
+    q0_deg: Vector = vector(7)
 
-    @property
-    def steps(self) -> int:
-        return int(round(self.duration / self.dt))
+
+@dataclass(frozen=True, kw_only=True)
+class Box:
+    """An axis-aligned box (sections ``block``, in TCP axes, and ``obstacle``, in W axes).
+
+    Attributes
+    ----------
+    size : (3,) array
+        Full side lengths [m], > 0.
+    """
+
+    size: Vector = vector(3, gt=0.0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class StaticBox(Box):
+    """The static obstacle (section ``obstacle``): a :class:`Box` at a fixed place.
+
+    Attributes
+    ----------
+    position : (3,) array
+        Centre in W [m].
+    """
+
+    position: Vector = vector(3)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Task:
+    """The reference motion and the nominal controller (section ``task``).
+
+    The arc lies in the horizontal plane through the initial block centre p0, with centre p0 − radius·x_W,
+    swept counter-clockwise (seen from above) by ``sweep_deg`` with a quintic time law over ``move_time``,
+    then held; for the shipped values it passes 0.029 m from the cube centre.
+
+    Attributes
+    ----------
+    radius : float
+        Arc radius [m], > 0.
+    sweep_deg : float
+        Swept angle [deg].
+    move_time : float
+        Duration of the motion [s], > 0.
+    clik_gain, posture_gain : float
+        Gains [1/s] of the differential IK that gives q_d (``sims.franka.reference``), > 0.
+    k1, k2 : float
+        Backstepping gains [1/s] of eq. 43, > 0.
+    """
+
+    radius: float = number(gt=0.0)
+    sweep_deg: float = number()
+    move_time: float = number(gt=0.0)
+    clik_gain: float = number(gt=0.0)
+    posture_gain: float = number(gt=0.0)
+    k1: float = number(gt=0.0)
+    k2: float = number(gt=0.0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class FrankaQpConfig(QpConfig):
+    """The CBF-QP of Simulation 2 (section ``qp``) on the task wrench F = (force [N], moment [N m]) at the
+    TCP in W axes (eq. 44): the fields of :class:`sims.config.QpConfig` and
+
+    Attributes
+    ----------
+    weights : (6,) array
+        Diagonal of W in ‖F − F_ref‖²_W, > 0.
+    force_max, moment_max : float
+        Box |F_i| ≤ force_max [N] (force rows), ≤ moment_max [N m] (moment rows), > 0.
+    fade_time : float
+        Where the constraint is not imposed, the last CBF correction fades out with this time constant
+        [s] (≥ 0; 0: it vanishes in one step).
+    """
+
+    weights: Vector = vector(6, gt=0.0)
+    force_max: float = number(gt=0.0)
+    moment_max: float = number(gt=0.0)
+    fade_time: float = number(ge=0.0)
 
     @property
     def wrench_max(self) -> Array:
-        """(6,) bound on |F_i|: force then moment components."""
+        """(6,) bound on |F_i|: force then moment components [N], [N m]."""
         return np.r_[np.full(3, self.force_max), np.full(3, self.moment_max)]
 
 
+@dataclass(frozen=True, kw_only=True)
+class Scenario(ScenarioBase):
+    """Everything one run of Simulation 2 needs (sections of :class:`sims.config.ScenarioBase` and these).
+
+    ``dt`` is the 1 kHz torque-control and integration step (RK4 plant with zero-order hold).
+
+    Attributes
+    ----------
+    robot : Robot
+    block : Box
+        The grasped block, centred at the TCP, sides along the TCP axes.
+    obstacle : StaticBox
+        The cube, axis-aligned in W.
+    task : Task
+    cbf : SpatialCbfConfig
+        The 3D DP-CBF (eqs. 33–38) between block and cube.
+    qp : FrankaQpConfig
+    """
+
+    robot: Robot
+    block: Box
+    obstacle: StaticBox
+    task: Task
+    cbf: SpatialCbfConfig
+    qp: FrankaQpConfig
+
+    @property
+    def alpha0(self) -> Alpha0Schedule:
+        """α0 schedule of eq. 37; δ defaults to ln(6)/κ (box projections are at most hexagons)."""
+        return self.cbf.alpha0(HEXAGON)
+
+    @property
+    def q0(self) -> Array:
+        """(7,) initial joint angles [rad] (a new array each call)."""
+        return np.radians(self.robot.q0_deg)
+
+    @property
+    def sweep(self) -> float:
+        """Swept angle of the arc [rad]."""
+        return math.radians(self.task.sweep_deg)
+
+    # The reference generator (sims.franka.reference) reads these task values at the top level.
+    @property
+    def radius(self) -> float:
+        """Arc radius [m] (``task.radius``)."""
+        return self.task.radius
+
+    @property
+    def move_time(self) -> float:
+        """Duration of the motion [s] (``task.move_time``)."""
+        return self.task.move_time
+
+    @property
+    def clik_gain(self) -> float:
+        """Differential-IK gain [1/s] (``task.clik_gain``)."""
+        return self.task.clik_gain
+
+    @property
+    def posture_gain(self) -> float:
+        """Null-space posture gain [1/s] (``task.posture_gain``)."""
+        return self.task.posture_gain
+
+
 def load_scenario(path: Path | str = DEFAULT_SCENARIO, *, duration: float | None = None) -> Scenario:
-    """Read and validate a scenario file; ``duration`` [s] overrides the file's value."""
-    raw = json.loads(Path(path).read_text())
-    task, cbf, qp = raw["task"], raw["cbf"], raw["qp"]
-    kappa = positive("cbf.kappa", cbf["kappa"])
-    delta = math.log(HEXAGON) / kappa if cbf.get("delta") is None else float(cbf["delta"])
-    trigger = str(cbf.get("trigger", "centroid"))
-    if trigger not in TRIGGERS:
-        raise ValueError(f"scenario: cbf.trigger must be one of {TRIGGERS}, got {trigger!r}")
-    rate = str(cbf.get("alpha0_rate", "analytic"))
-    if rate not in ("analytic", "finite_difference"):
-        raise ValueError(f"scenario: cbf.alpha0_rate must be 'analytic' or 'finite_difference', got {rate!r}")
-    return Scenario(
-        dt=positive("dt", raw["dt"]),
-        duration=positive("duration", raw["duration"] if duration is None else duration),
-        q0=np.radians(vector("robot.q0_deg", raw["robot"]["q0_deg"], 7)),
-        block_size=vector("block.size", raw["block"]["size"], 3, positive=True),
-        obstacle_size=vector("obstacle.size", raw["obstacle"]["size"], 3, positive=True),
-        obstacle_position=vector("obstacle.position", raw["obstacle"]["position"], 3),
-        radius=positive("task.radius", task["radius"]),
-        sweep=math.radians(float(task["sweep_deg"])),
-        move_time=positive("task.move_time", task["move_time"]),
-        clik_gain=positive("task.clik_gain", task["clik_gain"]),
-        posture_gain=positive("task.posture_gain", task["posture_gain"]),
-        k1=positive("task.k1", task["k1"]),
-        k2=positive("task.k2", task["k2"]),
-        kappa=kappa,
-        gamma=positive("cbf.gamma", cbf["gamma"]),
-        h_margin=nonnegative("cbf.h_margin", cbf.get("h_margin", 0.0)),
-        v_floor=positive("cbf.v_floor", cbf["v_floor"]),
-        hull_tol=positive("cbf.hull_tol", cbf["hull_tol"]),
-        trigger=trigger,
-        release_cosine=float(cbf.get("release_cosine", 0.0)),
-        release_speed=nonnegative("cbf.release_speed", cbf.get("release_speed", 0.0)),
-        alpha0_rate=rate,
-        alpha0=Alpha0Schedule(tau=positive("cbf.tau", cbf["tau"]), delta=delta),
-        force_max=positive("qp.force_max", qp["force_max"]),
-        moment_max=positive("qp.moment_max", qp["moment_max"]),
-        weights=vector("qp.weights", qp["weights"], 6, positive=True),
-        fade_time=nonnegative("qp.fade_time", qp["fade_time"]),
-        slack_linear=positive("qp.slack_linear", qp["slack_linear"]),
-        slack_quadratic=positive("qp.slack_quadratic", qp["slack_quadratic"]),
-        raw=raw,
-    )
+    """Read and validate a scenario file (``extends`` resolved); ``duration`` [s] overrides the file's value.
+
+    Raises :class:`sims.config.ScenarioError` (a ``ValueError``) naming the offending key.
+    """
+    return Scenario.load(path, duration=duration)

@@ -90,8 +90,8 @@ def simulate(sc: Scenario, *, use_cbf: bool = True, model: FrankaModel | None = 
     n, dt = sc.steps, sc.dt
     ctrl = Controller(sc, model, use_cbf=use_cbf)
     plant = PandaPlant(sc.q0)
-    referee = Referee(sc.block_size, sc.obstacle_size)
-    p_obs, r_obs = sc.obstacle_position, np.eye(3)
+    referee = Referee(sc.block.size, sc.obstacle.size)
+    p_obs, r_obs = sc.obstacle.position, np.eye(3)
 
     log = {k: np.zeros(n) for k in ("h", "alpha", "alpha0", "d_min", "violation", "slack", "model_time",
                                     "barrier_time", "qp_time", "total_time")}

@@ -32,7 +32,7 @@ def compute_metrics(sc: Scenario, r: SimResult, scenario_path: str = "") -> dict
     names = [o.name for o in sc.obstacles]
     n = len(r.status)
     tt = r.t[:n]
-    e = np.array([sc.tracker.cross_track_error(s) for s in r.state])
+    e = np.array([sc.task.tracker.cross_track_error(s) for s in r.state])
     per: dict[str, Any] = {}
     for j, name in enumerate(names):
         act = r.active[:, j]

@@ -45,7 +45,7 @@ def _limits(sc: Scenario, r: SimResult) -> tuple[tuple[float, float], tuple[floa
 def draw_scene(ax: Axes, sc: Scenario, r: SimResult, i: int, xlim: tuple[float, float],
                ylim: tuple[float, float]) -> None:
     """One Fig. 3 panel: reference line, path so far, robot and obstacles at sample i."""
-    tr = sc.tracker
+    tr = sc.task.tracker
     span = np.array([-100.0, 100.0])
     ax.plot(tr.origin[0] + span * np.cos(tr.line_heading), tr.origin[1] + span * np.sin(tr.line_heading),
             "k--", lw=1.0, label="reference")
@@ -54,7 +54,7 @@ def draw_scene(ax: Axes, sc: Scenario, r: SimResult, i: int, xlim: tuple[float, 
         ax.plot(r.obstacles[: i + 1, j, 0], r.obstacles[: i + 1, j, 1], ":", color=o.color, lw=1.0)
         verts = world_vertices(o.shape, r.obstacles[i, j, :2], float(r.obstacles[i, j, 2]))
         ax.add_patch(Polygon(verts, closed=True, fc=o.color, ec=o.color, alpha=0.45, label=o.name))
-    verts = world_vertices(sc.robot_shape, r.state[i, :2], float(r.state[i, 2]))
+    verts = world_vertices(sc.robot.shape, r.state[i, :2], float(r.state[i, 2]))
     ax.add_patch(Polygon(verts, closed=True, fc=ROBOT_COLOR, ec=ROBOT_COLOR, alpha=0.55, label="robot"))
     ax.set_xlim(*xlim)
     ax.set_ylim(*ylim)
@@ -128,7 +128,7 @@ def animation_gif(sc: Scenario, r: SimResult, path: Path, fps: int = 8, speedup:
         for j, o in enumerate(sc.obstacles):
             trails[j].set_data(r.obstacles[: i + 1, j, 0], r.obstacles[: i + 1, j, 1])
             patches[j].set_xy(world_vertices(o.shape, r.obstacles[i, j, :2], float(r.obstacles[i, j, 2])))
-        patches[-1].set_xy(world_vertices(sc.robot_shape, r.state[i, :2], float(r.state[i, 2])))
+        patches[-1].set_xy(world_vertices(sc.robot.shape, r.state[i, :2], float(r.state[i, 2])))
         ax.set_title(f"t = {r.t[i]:.1f} s")
 
     anim = FuncAnimation(fig, update, frames=frames)

@@ -1,127 +1,197 @@
-"""Scenario file of Simulation 1 (``scenario.json`` next to this module) and the objects built from it.
+"""Scenario schema of Simulation 1 (``scenario.json`` next to this module, variants via ``extends``).
 
-Units in the file: metres, seconds, degrees for the two headings (robot and line), radians per second for
-angular velocities; see the ``notes`` entry of the shipped file for the meaning of every field.
+The shared sections (``cbf``: :class:`sims.config.PlanarCbfConfig`, ``qp``, ``trigger``, ``dt``,
+``duration``) are documented in :mod:`sims.config.sections`; this module adds the robot, the task and the
+obstacles. Units in the file: metres, seconds, degrees for the two headings (robot and line), radians per
+second for angular velocities. Frame: the world frame W (x right, y up).
 """
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from runtime.barriers.barrier import Alpha0Schedule, Array
 from runtime.geometry.polygon2d import rectangle
+from sims.config import PlanarCbfConfig, QpConfig, ScenarioBase, ScenarioError, Vector, number, vector
 from sims.mobile.nominal import LineTracker
 from sims.mobile.obstacles import CircularArcMotion
-from sims.validate import positive
 
 DEFAULT_SCENARIO = Path(__file__).with_name("scenario.json")
 
 
-@dataclass(frozen=True)
-class Obstacle:
-    """A named rectangle (body frame, long side along body x) with its motion."""
+@dataclass(frozen=True, kw_only=True)
+class Robot:
+    """The unicycle (section ``robot``): a rectangle with its long side along the heading.
 
-    name: str
-    shape: Array
-    motion: CircularArcMotion
-    color: str
+    Attributes
+    ----------
+    length, width : float
+        Side lengths [m], > 0.
+    position : (2,) array
+        Initial centroid in W [m].
+    heading_deg : float
+        Initial heading θ0 [deg].
+    speed : float
+        Initial forward speed v0 [m/s].
+    """
 
+    length: float = number(gt=0.0)
+    width: float = number(gt=0.0)
+    position: Vector = vector(2)
+    heading_deg: float = number()
+    speed: float = number()
 
-@dataclass(frozen=True)
-class Scenario:
-    """Everything one run needs (see ``scenario.json``)."""
-
-    dt: float
-    duration: float
-    robot_shape: Array
-    robot_state0: Array  # (x, y, θ, v)
-    tracker: LineTracker
-    obstacles: tuple[Obstacle, ...]
-    alpha0: Alpha0Schedule
-    gamma: float
-    v_floor: float
-    smoothing: float
-    trigger: str
-    release_cosine: float
-    release_speed: float
-    alpha0_rate: str
-    u_min: Array
-    u_max: Array
-    weights: Array
-    slack_linear: float
-    slack_quadratic: float
-    raw: dict[str, Any]
+    @cached_property
+    def shape(self) -> Array:
+        """(4, 2) body-frame vertices [m], long side along body x."""
+        return rectangle(self.length, self.width)
 
     @property
-    def steps(self) -> int:
-        return int(round(self.duration / self.dt))
+    def state0(self) -> Array:
+        """Initial unicycle state (x [m], y [m], θ [rad], v [m/s]) (a new array each call)."""
+        return np.array([*self.position, math.radians(self.heading_deg), self.speed])
 
 
-def _trigger(name: Any) -> str:
-    from sims.trigger import TRIGGERS
+@dataclass(frozen=True, kw_only=True)
+class Task:
+    """The line to track (section ``task``) and the gains of the nominal tracker (``sims.mobile.nominal``).
 
-    if name not in TRIGGERS:
-        raise ValueError(f"scenario: cbf.trigger must be one of {TRIGGERS}, got {name!r}")
-    return str(name)
+    Attributes
+    ----------
+    origin : (2,) array
+        A point of the line in W [m].
+    heading_deg : float
+        Direction ψ of the line [deg].
+    v_des : float
+        Desired forward speed [m/s], > 0.
+    lookahead : float
+        Look-ahead distance L [m], > 0.
+    k_heading, k_speed, k_brake : float
+        Heading, speed and braking gains [1/s], > 0.
+    """
+
+    origin: Vector = vector(2)
+    heading_deg: float = number()
+    v_des: float = number(gt=0.0)
+    lookahead: float = number(gt=0.0)
+    k_heading: float = number(gt=0.0)
+    k_speed: float = number(gt=0.0)
+    k_brake: float = number(gt=0.0)
+
+    @cached_property
+    def tracker(self) -> LineTracker:
+        """The nominal look-ahead tracker of this line."""
+        return LineTracker(origin=(float(self.origin[0]), float(self.origin[1])),
+                           line_heading=math.radians(self.heading_deg), v_des=self.v_des,
+                           lookahead=self.lookahead, k_heading=self.k_heading, k_speed=self.k_speed,
+                           k_brake=self.k_brake)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Obstacle:
+    """One moving rectangle (an entry of ``obstacles``), long side along its velocity.
+
+    Attributes
+    ----------
+    name : str
+        Label in the metrics and plots.
+    color : str
+        Matplotlib colour of the plots.
+    length, width : float
+        Side lengths [m], > 0.
+    position : (2,) array
+        Initial centroid in W [m].
+    velocity : (2,) array
+        Initial velocity in W [m/s], non-zero (it fixes the heading).
+    omega : float
+        Angular velocity [rad/s] of the velocity vector and of the body (0: constant velocity).
+    """
+
+    name: str
+    color: str = "tab:blue"
+    length: float = number(gt=0.0)
+    width: float = number(gt=0.0)
+    position: Vector = vector(2)
+    velocity: Vector = vector(2)
+    omega: float = number(0.0)
+
+    def check(self, path: str) -> None:
+        """The velocity fixes the heading: it must not be zero."""
+        if not np.any(self.velocity):
+            raise ScenarioError(f"{path}.velocity", "must be non-zero (it fixes the heading)",
+                                self.velocity.tolist())
+
+    @cached_property
+    def shape(self) -> Array:
+        """(4, 2) body-frame vertices [m], long side along body x."""
+        return rectangle(self.length, self.width)
+
+    @cached_property
+    def motion(self) -> CircularArcMotion:
+        """Closed-form motion on a circular arc (``sims.mobile.obstacles``)."""
+        return CircularArcMotion(p0=(float(self.position[0]), float(self.position[1])),
+                                 v0=(float(self.velocity[0]), float(self.velocity[1])), omega=self.omega)
+
+
+@dataclass(frozen=True, kw_only=True)
+class MobileQpConfig(QpConfig):
+    """The CBF-QP of Simulation 1 (section ``qp``): fields of :class:`sims.config.QpConfig` and the box.
+
+    Attributes
+    ----------
+    u_min, u_max : (2,) arrays
+        Bounds on (u1 [rad/s], u2 [m/s²]) = (heading rate, acceleration); u_min < u_max elementwise.
+    weights : (2,) array
+        Diagonal of W in ‖u − u_ref‖²_W, > 0.
+    """
+
+    weights: Vector = vector(2, gt=0.0)
+    u_min: Vector = vector(2)
+    u_max: Vector = vector(2)
+
+    def check(self, path: str) -> None:
+        """u_min < u_max for both inputs."""
+        if np.any(self.u_min >= self.u_max):
+            bound = self.u_max.tolist()
+            raise ScenarioError(f"{path}.u_min", f"must be < {path}.u_max = {bound} elementwise",
+                                self.u_min.tolist())
+
+
+@dataclass(frozen=True, kw_only=True)
+class Scenario(ScenarioBase):
+    """Everything one run of Simulation 1 needs (sections of :class:`sims.config.ScenarioBase` and these).
+
+    Attributes
+    ----------
+    robot : Robot
+    task : Task
+    obstacles : tuple of Obstacle
+        At least one.
+    cbf : PlanarCbfConfig
+        The 2D DP-CBF (eq. 42) between the robot and each obstacle.
+    qp : MobileQpConfig
+    """
+
+    robot: Robot
+    task: Task
+    obstacles: tuple[Obstacle, ...]
+    cbf: PlanarCbfConfig
+    qp: MobileQpConfig
+
+    @property
+    def alpha0(self) -> Alpha0Schedule:
+        """α0 schedule of eq. 37 (δ from ``cbf.delta``, default 0: the 2D segments are exact)."""
+        return self.cbf.alpha0
 
 
 def load_scenario(path: Path | str = DEFAULT_SCENARIO, *, duration: float | None = None) -> Scenario:
-    """Read and validate a scenario file; ``duration`` [s] overrides the file's value."""
-    raw = json.loads(Path(path).read_text())
-    r, task, cbf, qp = raw["robot"], raw["task"], raw["cbf"], raw["qp"]
-    dt = positive("dt", raw["dt"])
-    dur = positive("duration", raw["duration"] if duration is None else duration)
-    robot_state0 = np.array([*map(float, r["position"]), math.radians(float(r["heading_deg"])),
-                             float(r["speed"])])
-    tracker = LineTracker(
-        origin=(float(task["origin"][0]), float(task["origin"][1])),
-        line_heading=math.radians(float(task["heading_deg"])),
-        v_des=positive("task.v_des", task["v_des"]),
-        lookahead=positive("task.lookahead", task["lookahead"]),
-        k_heading=positive("task.k_heading", task["k_heading"]),
-        k_speed=positive("task.k_speed", task["k_speed"]),
-        k_brake=positive("task.k_brake", task["k_brake"]),
-    )
-    obstacles = tuple(
-        Obstacle(
-            name=str(o["name"]),
-            shape=rectangle(positive("obstacle length", o["length"]),
-                            positive("obstacle width", o["width"])),
-            motion=CircularArcMotion(p0=(float(o["position"][0]), float(o["position"][1])),
-                                     v0=(float(o["velocity"][0]), float(o["velocity"][1])),
-                                     omega=float(o.get("omega", 0.0))),
-            color=str(o.get("color", "tab:blue")),
-        )
-        for o in raw["obstacles"]
-    )
-    u_min, u_max = np.array(qp["u_min"], dtype=float), np.array(qp["u_max"], dtype=float)
-    if u_min.shape != (2,) or u_max.shape != (2,) or np.any(u_min >= u_max):
-        raise ValueError(f"scenario: qp.u_min < qp.u_max must hold for (u1, u2), got {u_min}, {u_max}")
-    return Scenario(
-        dt=dt,
-        duration=dur,
-        robot_shape=rectangle(positive("robot length", r["length"]), positive("robot width", r["width"])),
-        robot_state0=robot_state0,
-        tracker=tracker,
-        obstacles=obstacles,
-        alpha0=Alpha0Schedule(tau=positive("cbf.tau", cbf["tau"]), delta=float(cbf["delta"])),
-        gamma=positive("cbf.gamma", cbf["gamma"]),
-        v_floor=positive("cbf.v_floor", cbf["v_floor"]),
-        smoothing=positive("cbf.smoothing", cbf["smoothing"]),
-        trigger=_trigger(cbf.get("trigger", "centroid")),
-        release_cosine=float(cbf.get("release_cosine", 0.3)),
-        release_speed=float(cbf.get("release_speed", 0.01)),
-        alpha0_rate=str(cbf.get("alpha0_rate", "analytic")),
-        u_min=u_min,
-        u_max=u_max,
-        weights=np.array(qp["weights"], dtype=float),
-        slack_linear=positive("qp.slack_linear", qp["slack_linear"]),
-        slack_quadratic=positive("qp.slack_quadratic", qp["slack_quadratic"]),
-        raw=raw,
-    )
+    """Read and validate a scenario file (``extends`` resolved); ``duration`` [s] overrides the file's value.
+
+    Raises :class:`sims.config.ScenarioError` (a ``ValueError``) naming the offending key.
+    """
+    return Scenario.load(path, duration=duration)

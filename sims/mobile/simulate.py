@@ -39,11 +39,12 @@ BarrierFactory = Callable[[Scenario, int], "DirectionalProjectionCbf2D | Latched
 
 def default_barrier(sc: Scenario, j: int) -> DirectionalProjectionCbf2D | LatchedBarrier:
     """DP-CBF between the robot and obstacle j (eq. 36 trigger, or latched: ``sims.trigger``)."""
-    latched = sc.trigger == "latched"
-    cbf = DirectionalProjectionCbf2D(sc.robot_shape, sc.obstacles[j].shape, sc.alpha0, sc.v_floor,
-                                     smoothing=sc.smoothing, alpha0_rate=sc.alpha0_rate,  # type: ignore[arg-type]
-                                     gradients="always" if latched else "when_active")
-    return LatchedBarrier(cbf, sc.alpha0, sc.release_cosine, sc.release_speed) if latched else cbf
+    cbf = DirectionalProjectionCbf2D(sc.robot.shape, sc.obstacles[j].shape, sc.alpha0, sc.cbf.v_floor,
+                                     smoothing=sc.cbf.smoothing, alpha0_rate=sc.cbf.alpha0_rate,
+                                     gradients=sc.gradients)
+    tr = sc.trigger
+    latched = tr.mode == "latched"
+    return LatchedBarrier(cbf, sc.alpha0, tr.release_cosine, tr.release_speed) if latched else cbf
 
 
 @dataclass
@@ -110,10 +111,11 @@ def simulate(
     wall0 = time.perf_counter()
     n, k, dt = sc.steps, len(sc.obstacles), sc.dt
     barriers = [barrier_factory(sc, j) for j in range(k)]
-    ctrl = CbfQpController(sc.u_min, sc.u_max, weights=sc.weights, gamma=sc.gamma, max_constraints=k,
-                           slack_linear=sc.slack_linear, slack_quadratic=sc.slack_quadratic)
+    qp = sc.qp
+    ctrl = CbfQpController(qp.u_min, qp.u_max, weights=qp.weights, gamma=qp.gamma, max_constraints=k,
+                           slack_linear=qp.slack_linear, slack_quadratic=qp.slack_quadratic)
     motions = [o.motion for o in sc.obstacles]
-    world = World(sc.robot_shape, [o.shape for o in sc.obstacles])
+    world = World(sc.robot.shape, [o.shape for o in sc.obstacles])
 
     t = np.arange(n + 1) * dt
     state = np.empty((n + 1, 4))
@@ -128,7 +130,7 @@ def simulate(
     viol = np.zeros(n)
     t_bar, t_qp, t_tot = np.zeros(n), np.zeros(n), np.zeros(n)
 
-    s = sc.robot_state0.copy()
+    s = sc.robot.state0
     samples = [m.at(0.0) for m in motions]
     contact[0] = world.reset((s[:2], s[2]), [(o.position, o.heading) for o in samples])
     state[0] = s
@@ -136,7 +138,7 @@ def simulate(
     u_prev = np.zeros(2)
 
     for i in range(n):
-        u_ref = sc.tracker(s)
+        u_ref = sc.task.tracker(s)
         ego = body_state(s)
         terms = [
             ObstacleTerm(barriers[j], samples[j].body_state(), samples[j].rates(),
@@ -145,7 +147,7 @@ def simulate(
         ]
         if use_cbf:
             drift, inp = barrier_rates(s)
-            rec = ctrl.step(u_ref, ego, drift, inp, terms, u_brake=sc.tracker.brake(s))
+            rec = ctrl.step(u_ref, ego, drift, inp, terms, u_brake=sc.task.tracker.brake(s))
             u = rec.u
             status.append(rec.status)
             iters[i] = rec.iterations
@@ -157,7 +159,7 @@ def simulate(
             t0 = time.perf_counter()
             evs = _evaluate(ego, terms)
             t_bar[i] = t_tot[i] = time.perf_counter() - t0
-            u = np.clip(u_ref, sc.u_min, sc.u_max)
+            u = np.clip(u_ref, qp.u_min, qp.u_max)
             status.append(STATUS_NOMINAL)
             h[i], alpha[i], alpha0[i] = [e.h for e in evs], [e.alpha for e in evs], [e.alpha0 for e in evs]
             active[i], d_min[i] = [e.active for e in evs], [e.d_min for e in evs]
