@@ -17,6 +17,7 @@ from runtime.barriers.barrier import Alpha0Schedule
 from runtime.errors import InvalidParameterError
 from sims.config import ScenarioError, TriggerConfig, build, read_scenario
 from sims.franka import scenario as franka
+from sims.franka.__main__ import main as franka_main
 from sims.mobile import scenario as mobile
 from sims.mobile.__main__ import main as mobile_main
 
@@ -240,3 +241,14 @@ def test_extends_cycles_and_missing_bases_are_errors(tmp_path) -> None:
         read_scenario(tmp_path / "broken.json")
     with pytest.raises(ScenarioError, match="scenario file not found"):
         mobile.load_scenario(tmp_path / "nowhere.json")
+
+
+@pytest.mark.parametrize(("main", "shipped"), [(mobile_main, mobile.DEFAULT_SCENARIO),
+                                               (franka_main, franka.DEFAULT_SCENARIO)])
+def test_cli_reports_a_bad_scenario_without_running(tmp_path, capsys, main, shipped) -> None:
+    bad = _edited(shipped, tmp_path, {"trigger.mode": "sticky"})
+    with pytest.raises(SystemExit) as ex:
+        main(["--scenario", str(bad), "--out", str(tmp_path / "run")])
+    assert ex.value.code == 2
+    assert "trigger.mode: must be one of 'centroid', 'latched', got 'sticky'" in capsys.readouterr().err
+    assert not (tmp_path / "run").exists()

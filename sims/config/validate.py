@@ -46,7 +46,7 @@ class ScenarioError(InvalidParameterError):
 
     def __init__(self, path: str, problem: str, value: Any = _NO_VALUE, **context: Any) -> None:
         got = "" if value is _NO_VALUE else f", got {value!r}"
-        super().__init__(f"{path or '<scenario>'}: {problem}{got}", **context)
+        super().__init__(f"{path}: {problem}{got}" if path else f"{problem}{got}", **context)
         self.path, self.problem, self.has_value = path, problem, value is not _NO_VALUE
         self.value = value if self.has_value else None
 
@@ -62,9 +62,11 @@ class Bounds:
 
     def violation(self, x: float) -> str | None:
         """The broken bound as ``"must be > 0"``, or None."""
-        for bound, ok, op in ((self.gt, lambda b: x > b, ">"), (self.ge, lambda b: x >= b, ">="),
-                              (self.lt, lambda b: x < b, "<"), (self.le, lambda b: x <= b, "<=")):
-            if bound is not None and not ok(bound):
+        for bound, op, ok in ((self.gt, ">", self.gt is None or x > self.gt),
+                              (self.ge, ">=", self.ge is None or x >= self.ge),
+                              (self.lt, "<", self.lt is None or x < self.lt),
+                              (self.le, "<=", self.le is None or x <= self.le)):
+            if not ok:
                 return f"must be {op} {bound:g}"
         return None
 

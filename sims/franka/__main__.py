@@ -13,6 +13,7 @@ import json
 import sys
 from pathlib import Path
 
+from sims.config import ScenarioError
 from sims.franka.scenario import DEFAULT_SCENARIO, load_scenario
 
 
@@ -23,6 +24,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", type=Path, default=None, help="output folder")
     p.add_argument("--duration", type=float, default=None, help="override the scenario duration [s]")
     args = p.parse_args(argv)
+    try:
+        sc = load_scenario(args.scenario, duration=args.duration)
+    except ScenarioError as e:
+        p.error(f"--scenario {args.scenario}: {e}")  # exits with status 2
 
     # Imported here so that --help works without the compiled library or matplotlib.
     from sims.franka.metrics import compute_metrics
@@ -32,7 +37,6 @@ def main(argv: list[str] | None = None) -> int:
     use_cbf = not args.no_cbf
     out = args.out or Path("out/franka") / ("cbf" if use_cbf else "nocbf")
     out.mkdir(parents=True, exist_ok=True)
-    sc = load_scenario(args.scenario, duration=args.duration)
     res = simulate(sc, use_cbf=use_cbf)
     metrics = compute_metrics(sc, res, scenario_path=str(args.scenario))
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")

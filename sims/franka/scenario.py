@@ -124,7 +124,8 @@ class FrankaQpConfig(QpConfig):
     @property
     def wrench_max(self) -> Array:
         """(6,) bound on |F_i|: force then moment components [N], [N m]."""
-        return np.r_[np.full(3, self.force_max), np.full(3, self.moment_max)]
+        bound: Array = np.r_[np.full(3, self.force_max), np.full(3, self.moment_max)]
+        return bound
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -161,7 +162,8 @@ class Scenario(ScenarioBase):
     @property
     def q0(self) -> Array:
         """(7,) initial joint angles [rad] (a new array each call)."""
-        return np.radians(self.robot.q0_deg)
+        q0: Array = np.radians(self.robot.q0_deg)
+        return q0
 
     @property
     def sweep(self) -> float:
