@@ -12,10 +12,12 @@ from typing import Any
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from runtime.barriers.barrier import Alpha0Schedule
 from runtime.errors import InvalidParameterError
-from sims.config import ScenarioError, TriggerConfig, build, read_scenario
+from sims.config import ScenarioError, SpatialCbfConfig, TriggerConfig, build, read_scenario
 from sims.franka import scenario as franka
 from sims.franka.__main__ import main as franka_main
 from sims.mobile import scenario as mobile
@@ -252,3 +254,24 @@ def test_cli_reports_a_bad_scenario_without_running(tmp_path, capsys, main, ship
     assert ex.value.code == 2
     assert "trigger.mode: must be one of 'centroid', 'latched', got 'sticky'" in capsys.readouterr().err
     assert not (tmp_path / "run").exists()
+
+
+@given(st.floats(allow_nan=True, allow_infinity=True))
+def test_a_bound_holds_exactly_where_the_validator_accepts(kappa: float) -> None:
+    data = {"kappa": kappa, "tau": 10.0, "v_floor": 0.01}
+    if math.isfinite(kappa) and kappa > 0:
+        assert build(SpatialCbfConfig, data, "cbf").kappa == kappa
+    else:
+        with pytest.raises(ScenarioError) as err:
+            build(SpatialCbfConfig, data, "cbf")
+        assert err.value.path == "cbf.kappa"
+
+
+def test_duplicate_keys_and_huge_numbers_are_errors(tmp_path) -> None:
+    text = mobile.DEFAULT_SCENARIO.read_text().replace('"dt": 0.01,', '"dt": 0.01, "dt": 0.02,')
+    (tmp_path / "dup.json").write_text(text)
+    with pytest.raises(ScenarioError, match=r"^dt: key given twice"):
+        mobile.load_scenario(tmp_path / "dup.json")
+    huge = _edited(mobile.DEFAULT_SCENARIO, tmp_path, {"qp.slack_linear": 10**400})
+    with pytest.raises(ScenarioError, match=r"^qp\.slack_linear: must be finite"):
+        mobile.load_scenario(huge)

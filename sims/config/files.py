@@ -28,13 +28,24 @@ def merge(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
+def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    """A JSON object as a dict; a key given twice is an error (JSON keeps the last one silently)."""
+    out: dict[str, Any] = {}
+    for key, value in pairs:
+        if key in out:
+            raise ScenarioError(key, "key given twice in one object")
+        out[key] = value
+    return out
+
+
 def read_scenario(path: Path | str) -> dict[str, Any]:
     """The JSON object of ``path`` with its ``extends`` chain resolved (the result has no ``extends`` key).
 
     Raises
     ------
     ScenarioError
-        The file is missing or not a JSON object, ``extends`` is not a string, or the chain has a cycle.
+        The file is missing, not a JSON object or has a key twice in one object; ``extends`` is not a
+        string; or the chain has a cycle.
     """
     return _read(Path(path).resolve(), ())
 
@@ -44,10 +55,12 @@ def _read(path: Path, chain: tuple[Path, ...]) -> dict[str, Any]:
         cycle = " -> ".join(p.name for p in (*chain[chain.index(path):], path))
         raise ScenarioError(EXTENDS, f"cycle {cycle}", str(path), file=str(chain[-1]))
     try:
-        data = json.loads(path.read_text())
+        data = json.loads(path.read_text(), object_pairs_hook=_unique_keys)
     except FileNotFoundError:
         where = {"file": str(chain[-1])} if chain else {}
         raise ScenarioError(EXTENDS if chain else "", "scenario file not found", str(path), **where) from None
+    except ScenarioError as e:
+        raise ScenarioError(e.path, e.problem, file=str(path)) from None
     except json.JSONDecodeError as e:
         raise ScenarioError("", f"not valid JSON ({e})", file=str(path)) from None
     if not isinstance(data, dict):

@@ -110,7 +110,7 @@ def _convert(tp: Any, value: Any, path: str, meta: Any, ctx: dict[str, Any]) -> 
             return None
         inner = [a for a in args if a is not type(None)]
         if len(inner) != 1:
-            raise TypeError(f"unsupported union annotation {tp!r} at {path}")
+            raise InvalidParameterError("config classes support only 'X | None' unions", annotation=tp)
         return _convert(inner[0], value, path, meta, ctx)
     if origin is Literal:
         if not isinstance(value, str) or value not in args:
@@ -138,8 +138,16 @@ def _convert(tp: Any, value: Any, path: str, meta: Any, ctx: dict[str, Any]) -> 
     if tp in (float, int):
         if not _is_number(value) or (tp is int and not isinstance(value, int)):
             raise ScenarioError(path, f"must be {'an integer' if tp is int else 'a number'}", value, **ctx)
-        return _bounded(tp(value), path, meta, ctx)
-    raise TypeError(f"unsupported annotation {tp!r} at {path}")
+        x = _bounded(_float(value, path, ctx), path, meta, ctx)
+        return value if tp is int else x
+    raise InvalidParameterError("unsupported annotation in a config class", annotation=tp, path=path)
+
+
+def _float(x: int | float, path: str, ctx: dict[str, Any]) -> float:
+    try:
+        return float(x)
+    except OverflowError:  # a JSON integer beyond the float range
+        raise ScenarioError(path, "must be finite", x, **ctx) from None
 
 
 def _bounded(x: float, path: str, meta: Any, ctx: dict[str, Any]) -> float:
@@ -159,7 +167,7 @@ def _vector(value: Any, path: str, meta: Any, ctx: dict[str, Any]) -> Vector:
     for i, v in enumerate(value):
         if not _is_number(v):
             raise ScenarioError(_child(path, i), "must be a number", v, **ctx)
-        out[i] = _bounded(float(v), _child(path, i), meta, ctx)
+        out[i] = _bounded(_float(v, _child(path, i), ctx), _child(path, i), meta, ctx)
     out.flags.writeable = False  # configs are frozen: a run must not change its scenario
     return out
 
