@@ -66,13 +66,14 @@ def _rot(w: np.ndarray, t: float) -> np.ndarray:
 
 def bench_cbf3d(steps: int = 300, rounds: int = 5) -> dict[str, Any]:
     """3D CBF per-call times (see the module docstring)."""
+    from runtime import lse_offset
     from runtime.barriers.barrier import Alpha0Schedule
     from runtime.barriers.cbf3d import DirectionalProjectionCbf3D
     from runtime.geometry.polytope import ConvexPolytope
 
     kappa = 20.0
     block, cube = ConvexPolytope.box(0.16, 0.08, 0.06), ConvexPolytope.box(0.12, 0.12, 0.12)
-    cbf = DirectionalProjectionCbf3D(block, cube, kappa, Alpha0Schedule(tau=5.0, delta=math.log(6) / kappa),
+    cbf = DirectionalProjectionCbf3D(block, cube, kappa, Alpha0Schedule(tau=5.0, delta=lse_offset(6, kappa)),
                                      record_timings=True)
     dt = 0.002
     va, vb = np.array([0.1, 0.0, 0.0]), np.array([-0.3, 0.0, 0.0])

@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import math
+
 import casadi as cs
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapes import random_convex_polygon
@@ -120,6 +123,16 @@ def test_stable_for_large_kappa_and_coordinates() -> None:
         for z in ([1e3, 1e3], [-1e3, 3e3], [0.0, 0.0]):
             val, h = f(np.array(z), vp, m, kappa)
             assert np.isfinite(float(val)) and np.all(np.isfinite(np.array(h)))
+
+
+@pytest.mark.parametrize("offset", [lse_offset, sym_lse_offset], ids=["runtime", "codegen"])
+def test_lse_offset_pinned_values(offset) -> None:
+    """δ = ln(N)/κ (eq. 22) itself, not only the agreement of the runtime and codegen copies."""
+    assert offset(4, 20.0) == math.log(4) / 20.0
+    assert offset(3, 1.0) == math.log(3)
+    assert offset(8, 20.0) == pytest.approx(0.10397207708399179, rel=1e-15)
+    assert offset(6, 50.0) == pytest.approx(0.035835189384561100, rel=1e-15)
+    assert offset(16, 0.5) == pytest.approx(5.545177444479562, rel=1e-15)
 
 
 def test_delta_containment_on_random_polygons() -> None:

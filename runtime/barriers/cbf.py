@@ -12,13 +12,13 @@ for the exact ``evaluate`` arguments.
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
 
 from runtime.barriers.barrier import Alpha0Schedule, CbfEvaluation
 from runtime.errors import GeometryError
+from runtime.solver.min_scaling import lse_offset
 
 
 class DirectionalProjectionCbf:
@@ -60,7 +60,7 @@ class DirectionalProjectionCbf:
             from runtime.native.library import load_library
 
             n_max = load_library().n_max
-            d = math.log(n_max) / kappa if delta is None else delta
+            d = lse_offset(n_max, kappa) if delta is None else delta  # eq. 22 for the largest hull
             schedule = Alpha0Schedule(tau=tau, delta=d, constant=alpha0)
             pa = shape_a if isinstance(shape_a, ConvexPolytope) else ConvexPolytope.from_points(shape_a)
             pb = shape_b if isinstance(shape_b, ConvexPolytope) else ConvexPolytope.from_points(shape_b)
