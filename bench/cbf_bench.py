@@ -6,13 +6,12 @@ repeated ``rounds`` times; one ``perf_counter_ns`` pair around each ``evaluate``
 
 * 2D (:class:`runtime.barriers.cbf2d.DirectionalProjectionCbf2D`): the paper's 3 m × 2 m robot and blue
   obstacle of
-  Simulation 1 at their scenario velocities, 10 ms steps. The generated ``seg2d`` function is passed in
-  explicitly, so after each ``evaluate`` its raw call (``call_buffers``: ctypes + C on the same inputs) is
-  timed on its own; the share outside it is the Python (and numpy d_min) work around the generated call.
+  Simulation 1 at their scenario velocities, 10 ms steps. Its ``timings["c"]`` [s] is the one C call
+  (the dp2d driver); the share outside it is the Python work around the generated code.
 * 3D (:class:`runtime.barriers.cbf3d.DirectionalProjectionCbf3D`): the paper's grasped block and cube
   (section VI-B),
-  2 ms steps, both rotating. Its ``timings`` are ``c`` (input copies + C pipeline call), ``gjk`` (coal d_min,
-  α0, α̇0) and ``total``; 1 − c/total is a lower bound of the Python share (``c`` includes copies).
+  2 ms steps, both rotating. Its ``timings`` [s] are ``c`` (input copies + C pipeline call), ``distance`` (coal
+  d_min, α0, α̇0) and ``total``; 1 − c/total is a lower bound of the Python share (``c`` includes copies).
 """
 
 from __future__ import annotations
@@ -47,7 +46,7 @@ def bench_cbf2d(steps: int = 1000, rounds: int = 5) -> dict[str, Any]:
             t0 = pc()
             ev = cbf.evaluate(pa, h, va, pb, 0.0, vb, heading_rate_a=0.0, heading_rate_b=0.0)
             total.append(pc() - t0)
-            c_call.append(ev.timings.get("c_us", math.nan))
+            c_call.append(1e6 * ev.timings.get("c", math.nan))
             active += bool(ev.active)
     s_total, s_c = summarize_ns(total), summarize_us(c_call)
     med = s_total["median_us"]
@@ -89,7 +88,7 @@ def bench_cbf3d(steps: int = 300, rounds: int = 5) -> dict[str, Any]:
             ev = cbf.evaluate(pa, ra, va, pb, rb, vb, wa, wb)
             total.append(pc() - t0)
             c.append(1e6 * ev.timings.get("c", math.nan))
-            gjk.append(1e6 * ev.timings.get("gjk", math.nan))
+            gjk.append(1e6 * ev.timings.get("distance", math.nan))
             rec_total.append(1e6 * ev.timings.get("total", math.nan))
             iters.append(cbf.last_iterations)
             active += bool(ev.active)

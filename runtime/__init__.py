@@ -32,6 +32,7 @@ _LAZY: dict[str, str] = {
     "DirectionalProjectionCbf": "runtime.barriers.cbf",
     "DirectionalProjectionCbf2D": "runtime.barriers.cbf2d",
     "DirectionalProjectionCbf3D": "runtime.barriers.cbf3d",
+    "LatchedBarrier": "runtime.barriers.trigger",
     "BodyState": "runtime.control.cbf_qp",
     "CbfQpController": "runtime.control.cbf_qp",
     "ObstacleTerm": "runtime.control.cbf_qp",

@@ -16,7 +16,8 @@ from codegen.config import CodegenConfig
 from codegen.projection2d import segment_alpha
 from runtime.barriers.barrier import Alpha0Schedule, BodyRates, lie_derivatives
 from runtime.barriers.cbf2d import DirectionalProjectionCbf2D
-from runtime.errors import NonFiniteInputError, ProjectionError, TooManyVerticesError
+from runtime.barriers.reference2d import ReferenceCbf2D
+from runtime.errors import InvalidParameterError, NonFiniteInputError, TooManyVerticesError
 from runtime.geometry.polygon2d import rectangle, world_vertices
 
 N_MAX = 8
@@ -40,8 +41,8 @@ class CasadiSeg2d:
 SEG = CasadiSeg2d()
 
 
-def make(shape_a=BOX, shape_b=BOX, **kw) -> DirectionalProjectionCbf2D:
-    return DirectionalProjectionCbf2D(
+def make(shape_a=BOX, shape_b=BOX, **kw) -> ReferenceCbf2D:
+    return ReferenceCbf2D(
         shape_a, shape_b, kw.pop("alpha0", SCHEDULE), function=SEG, n_max=N_MAX, **kw
     )
 
@@ -90,7 +91,7 @@ def test_h_alpha_alpha0_and_distance() -> None:
         assert ev.h == ev.alpha - ev.alpha0  # eq. 36
 
 
-def _fd(cbf: DirectionalProjectionCbf2D, s: dict, key: str, i: int | None, step: float = 1e-6) -> float:
+def _fd(cbf: ReferenceCbf2D, s: dict, key: str, i: int | None, step: float = 1e-6) -> float:
     up, dn = {k: np.array(v, float) for k, v in s.items()}, {k: np.array(v, float) for k, v in s.items()}
     if i is None:
         up[key], dn[key] = up[key] + step, dn[key] - step
@@ -137,25 +138,28 @@ def test_trigger_follows_sign_of_xrel_dot_vrel() -> None:
     assert math.isfinite(away.alpha) and away.h == away.alpha - away.alpha0
 
 
-def test_speed_floor_no_nan_and_continuity() -> None:
-    cbf = make(v_floor=0.05)
+@pytest.mark.parametrize("build", ["reference", "c"])
+def test_speed_floor_convention(build) -> None:
+    """Below the floor (v_rel = 0 included): α = h = +inf, no gradients, inactive; d_min, α0, α̇0 reported."""
+    cbf = make(v_floor=0.05) if build == "reference" else _library_cbf(v_floor=0.05)
+    shape_b = BOX if build == "reference" else TRI
     base = {"pos_a": np.zeros(2), "heading_a": 0.2, "pos_b": np.array([7.0, 2.0]), "heading_b": -0.4}
     direction = np.array([-0.9, -0.1]) / np.linalg.norm([-0.9, -0.1])
     above = cbf.evaluate(**base, vel_a=np.zeros(2), vel_b=0.0501 * direction)
-    below = cbf.evaluate(**base, vel_a=np.zeros(2), vel_b=0.0499 * direction)
-    tiny = cbf.evaluate(**base, vel_a=np.array([1e-200, 0.0]), vel_b=1e-200 * direction)
-    assert above.active and not below.active and not tiny.active
-    assert below.alpha == pytest.approx(above.alpha, rel=1e-12)  # α depends on the direction only
-    tiny_dir = {**base, "vel_a": np.zeros(2), "vel_b": direction - [1, 0]}
-    assert tiny.alpha == pytest.approx(reference_alpha(tiny_dir, BOX, BOX, cbf.smoothing), rel=1e-9)
-    assert not np.any(below.grad_a.velocity) and not np.any(tiny.grad_b.position)
-    # v_rel = 0 exactly: α along −x_rel (B heading straight at A); x_rel = 0 too: along world x.
-    still = cbf.evaluate(**base, vel_a=np.ones(2), vel_b=np.ones(2))
-    xr = base["pos_b"] - base["pos_a"]
-    ref = reference_alpha({**base, "vel_a": np.zeros(2), "vel_b": -xr}, BOX, BOX, cbf.smoothing)
-    assert still.alpha == pytest.approx(ref, rel=1e-12) and not still.active
+    assert above.active and math.isfinite(above.alpha)
+    assert above.alpha == pytest.approx(reference_alpha({**base, "vel_a": np.zeros(2), "vel_b": direction},
+                                                        BOX, shape_b, cbf.smoothing), rel=1e-9)
+    d_ref = shapely.Polygon(world_vertices(BOX, base["pos_a"], base["heading_a"])).distance(
+        shapely.Polygon(world_vertices(shape_b, base["pos_b"], base["heading_b"])))
+    for va, vb in ((np.zeros(2), 0.0499 * direction), (np.array([1e-200, 0.0]), 1e-200 * direction),
+                   (np.ones(2), np.ones(2))):
+        ev = cbf.evaluate(**base, vel_a=va, vel_b=vb)
+        assert not ev.active and ev.alpha == math.inf and ev.h == math.inf
+        assert ev.d_min == pytest.approx(d_ref, abs=1e-10) and ev.alpha0 == pytest.approx(SCHEDULE.value(d_ref))
+        for g in (ev.grad_a, ev.grad_b):
+            assert not np.any(g.position) and not np.any(g.orientation) and not np.any(g.velocity)
     same = cbf.evaluate(np.zeros(2), 0.0, np.zeros(2), np.zeros(2), 0.5, np.zeros(2))
-    assert all(math.isfinite(x) for x in (same.alpha, same.h, same.alpha0, same.alpha0_dot))
+    assert same.alpha == math.inf and same.d_min == 0.0 and math.isfinite(same.alpha0_dot)
 
 
 def test_velocity_gradient_scales_like_inverse_speed_and_is_bounded_by_floor() -> None:
@@ -280,8 +284,9 @@ def test_input_errors() -> None:
     with pytest.raises(TooManyVerticesError):
         make(shape_a=np.array([[math.cos(t), math.sin(t)] for t in np.linspace(0, 6, 9)]))
     for bad in ({"v_floor": 0.0}, {"smoothing": -1.0}, {"fd_step": math.nan}):
-        with pytest.raises(ProjectionError):
-            make(**bad)
+        for build in (make, _library_cbf):
+            with pytest.raises(InvalidParameterError, match=next(iter(bad))):
+                build(**bad)
 
 
 def test_clockwise_shapes_are_accepted() -> None:
@@ -300,8 +305,7 @@ def _library_cbf(**kw) -> DirectionalProjectionCbf2D:
 
 def test_library_path_matches_casadi() -> None:
     """The Python pipeline on the compiled seg2d equals the one on the symbolic seg2d (same NumPy d_min)."""
-    lib_cbf, ref = _library_cbf(backend="python"), make(BOX, TRI)
-    assert lib_cbf.backend == "python" and ref.backend == "python"
+    lib_cbf, ref = ReferenceCbf2D(BOX, TRI, SCHEDULE), make(BOX, TRI)
     rng = np.random.default_rng(26)
     for _ in range(100):
         s = random_state(rng)
@@ -315,18 +319,16 @@ def test_library_path_matches_casadi() -> None:
 
 
 def test_backend_selection_and_timings() -> None:
-    """C pipeline by default; Python with an injected function; each records its own timing keys."""
+    """The C barrier and the NumPy reference record their timings in seconds under the shared keys."""
     c_cbf, py_cbf = _library_cbf(record_timings=True), make(BOX, TRI, record_timings=True)
-    assert (c_cbf.backend, py_cbf.backend) == ("c", "python")
     args = (np.zeros(2), 0.785, np.array([0.5, 0.5]), np.array([8.0, 6.0]), 0.1, np.array([0.5, -0.2]))
     ev_c, ev_py = c_cbf.evaluate(*args), py_cbf.evaluate(*args)
-    assert set(ev_c.timings) == {"c_us", "total_us"} and set(ev_py.timings) == {"distance_us", "seg2d_us"}
-    assert 0 < ev_c.timings["c_us"] <= ev_c.timings["total_us"]
+    assert set(ev_c.timings) == {"c", "total"} and set(ev_py.timings) == {"distance", "seg2d", "total"}
+    assert 0 < ev_c.timings["c"] <= ev_c.timings["total"] < 1.0  # seconds
+    assert 0 < ev_py.timings["seg2d"] <= ev_py.timings["total"] < 1.0
     assert ev_c.alpha == pytest.approx(ev_py.alpha, rel=1e-12) and ev_c.active and ev_py.active
-    with pytest.raises(ValueError, match="backend"):
-        DirectionalProjectionCbf2D(BOX, TRI, SCHEDULE, function=SEG, n_max=N_MAX, backend="c")
-    with pytest.raises(ValueError, match="backend"):
-        _library_cbf(backend="fortran")
+    with pytest.raises(TypeError):  # the production class has no test-injection knobs
+        DirectionalProjectionCbf2D(BOX, TRI, SCHEDULE, function=SEG, n_max=N_MAX)
 
 
 def test_runtime_module_does_not_import_casadi() -> None:

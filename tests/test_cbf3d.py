@@ -370,7 +370,7 @@ def test_alpha0_rate_analytic_matches_eq38(lib):
     rng = np.random.default_rng(8)
     shapes = (random_polytope(rng), BLOCK)
     analytic = make(lib, *shapes)
-    fd = make(lib, *shapes, alpha0_rate="finite_difference", fd_dt=1e-8)  # O(dt) truncation
+    fd = make(lib, *shapes, alpha0_rate="finite_difference", fd_step=1e-8)  # O(dt) truncation
     checked = 0
     for _ in range(100):
         a = state_args(random_state(rng, reach=0.6))
@@ -461,17 +461,38 @@ def test_errors(lib):
     assert again.alpha == pytest.approx(good.alpha, rel=1e-10) and again.d_min == pytest.approx(good.d_min)
 
 
-def test_projected_hull_too_large_is_reported(lib):
+def test_projected_hull_too_large_is_rejected_at_construction(lib):
+    """A polytope whose outline can exceed n_max is rejected when the barrier is built (issue 10.8), and the
+    bound is real: some projection of it has more than n_max hull vertices, none more than the bound."""
     rng = np.random.default_rng(12)
     pts = rng.normal(size=(lib.k_max, 3))
     poly = ConvexPolytope.from_points(pts / np.linalg.norm(pts, axis=1, keepdims=True) * 0.1)
-    cbf = make(lib, poly, CUBE)
+    bound = poly.max_outline_vertices()
+    assert bound > lib.n_max
+    with pytest.raises(TooManyVerticesError, match="n_max") as info:
+        make(lib, poly, CUBE)
+    assert info.value.context["n_max"] == lib.n_max and info.value.context["max_outline_vertices"] == bound
+    sizes = []
+    for _ in range(300):
+        u = rng.normal(size=3)
+        sizes.append(hull_indices(project_points(poly.vertices, projection_rotation(u))).size)
+    assert lib.n_max < max(sizes) <= bound
+
+
+def test_octagonal_prism_rejected_hexagonal_prism_accepted(lib):
+    """Issue 10.8: the 16-vertex octagonal prism (10-vertex outlines) fails at construction, naming n_max;
+    a 12-vertex hexagonal prism (outlines ≤ 8) is accepted and evaluates in every direction."""
+    def prism(n: int) -> ConvexPolytope:
+        t = np.arange(n) * 2 * np.pi / n
+        ring = np.c_[np.cos(t), np.sin(t)] * 0.1
+        return ConvexPolytope.from_points(np.r_[np.c_[ring, np.full(n, -0.05)], np.c_[ring, np.full(n, 0.05)]])
+
+    octagon, hexagon = prism(8), prism(6)
+    assert (octagon.n_vertices, octagon.max_outline_vertices()) == (16, 10)
+    with pytest.raises(TooManyVerticesError, match="n_max"):
+        make(lib, octagon, CUBE)
+    cbf = make(lib, hexagon, CUBE)
+    rng = np.random.default_rng(15)
     for _ in range(200):
-        a = state_args(random_state(rng))
-        pa, _ = _hulls_numpy(cbf, a)
-        if hull_indices(pa).size > lib.n_max:
-            with pytest.raises(TooManyVerticesError) as info:
-                cbf.evaluate(**a)
-            assert info.value.context["n_max"] == lib.n_max
-            return
-    pytest.fail("no projection with more than n_max hull vertices found")
+        ev = cbf.evaluate(**state_args(random_state(rng)))
+        assert max(cbf.last_hull_sizes) <= lib.n_max and not math.isnan(ev.h)

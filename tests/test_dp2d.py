@@ -1,5 +1,5 @@
 """The C pipeline of the 2D DP-CBF (codegen/csrc/dp2d.c) against its Python/NumPy reference
-(runtime/barriers/cbf2d.py,
+(runtime/barriers/reference2d.py,
 runtime/geometry/distance2d.py): exact polygon distance, and whole evaluations (eqs. 36–38, 42) on thousands
 of
 random states and on the edge cases (overlap, touching, v_rel below the floor or zero, x_rel = 0, trigger
@@ -17,6 +17,7 @@ from shapes import random_convex_polygon, random_pair
 
 from runtime.barriers.barrier import Alpha0Schedule
 from runtime.barriers.cbf2d import DirectionalProjectionCbf2D
+from runtime.barriers.reference2d import ReferenceCbf2D
 from runtime.errors import GeneratedCodeStale, NonFiniteInputError
 from runtime.geometry.distance2d import polygon_distance
 from runtime.geometry.polygon2d import rectangle, world_vertices
@@ -61,16 +62,16 @@ def test_polygon_distance_touching_and_parallel_faces(lib) -> None:
     assert lib.driver("poly_distance2d")(a.ctypes.data, 2, a.ctypes.data, 4, np.zeros(6).ctypes.data) == -2
 
 
-def pair(shape_a, shape_b, **kw) -> tuple[DirectionalProjectionCbf2D, DirectionalProjectionCbf2D]:
-    """The same barrier on both pipelines (both on the compiled seg2d)."""
+def pair(shape_a, shape_b, **kw) -> tuple[DirectionalProjectionCbf2D, ReferenceCbf2D]:
+    """The same barrier on the C pipeline and on the NumPy reference (both on the compiled seg2d)."""
     alpha0 = kw.pop("alpha0", SCHEDULE)
     return (DirectionalProjectionCbf2D(shape_a, shape_b, alpha0, **kw),
-            DirectionalProjectionCbf2D(shape_a, shape_b, alpha0, backend="python", **kw))
+            ReferenceCbf2D(shape_a, shape_b, alpha0, **kw))
 
 
 def assert_same(c_cbf, ref_cbf, s: dict, fd: bool = False) -> None:
     got, want = c_cbf.evaluate(**s), ref_cbf.evaluate(**s)
-    assert c_cbf.backend == "c" and ref_cbf.backend == "python"
+    assert isinstance(c_cbf, DirectionalProjectionCbf2D) and isinstance(ref_cbf, ReferenceCbf2D)
     assert got.active == want.active, s
     for f in FIELDS:
         g, w = getattr(got, f), getattr(want, f)
@@ -79,6 +80,9 @@ def assert_same(c_cbf, ref_cbf, s: dict, fd: bool = False) -> None:
         atol = 1e-14 * (1.0 + 1.0 / max(want.d_min, 1e-3))
         if fd and f == "alpha0_dot":
             atol = 1e-15 / c_cbf.fd_step
+        if w == math.inf:  # below the speed floor (runtime.barriers.base)
+            assert g == w, (f, s)
+            continue
         assert g == pytest.approx(w, rel=RTOL, abs=atol), (f, s)
     for gg, gw in ((got.grad_a, want.grad_a), (got.grad_b, want.grad_b)):
         for part in ("position", "orientation", "velocity"):
@@ -112,7 +116,7 @@ def test_random_states_match_reference(alpha0, rate) -> None:
 
 
 def test_edge_cases_match_reference() -> None:
-    c_cbf, ref_cbf = pair(BOX, BOX)
+    c_cbf, ref_cbf = pair(BOX, BOX, v_floor=0.05)
     z, ex = np.zeros(2), np.array([1.0, 0.0])
     base = {"pos_a": z, "heading_a": 0.0, "heading_b": 0.0, "heading_rate_a": 0.4, "heading_rate_b": -0.2}
     cases = {
@@ -133,7 +137,8 @@ def test_edge_cases_match_reference() -> None:
         s = {**base, **case}
         assert_same(c_cbf, ref_cbf, s)
         ev = c_cbf.evaluate(**s)
-        assert all(math.isfinite(getattr(ev, f)) for f in FIELDS), name
+        finite = [f for f in FIELDS if math.isfinite(getattr(ev, f))]
+        assert finite == list(FIELDS) or (finite == ["alpha0", "alpha0_dot", "d_min"] and not ev.active), name
     ev = {name: c_cbf.evaluate(**base, **case) for name, case in cases.items()}
     assert ev["touching faces"].d_min == 0.0 and ev["parallel gap"].d_min == pytest.approx(0.5, abs=1e-15)
     assert ev["at floor"].active and ev["v_rel ⟂ x_rel"].active and ev["head-on"].active
@@ -152,8 +157,6 @@ def test_c_pipeline_errors(lib, monkeypatch) -> None:
     cbf._args.rate_mode = 7  # a corrupted struct is reported, not evaluated
     with pytest.raises(GeneratedCodeStale):
         cbf.evaluate(z, 0.0, z, np.full(2, 5.0), 0.0, z)
-    with pytest.raises(ValueError, match="backend"):
-        DirectionalProjectionCbf2D(BOX, TRI, SCHEDULE, backend="c", function=lambda *a: a, n_max=lib.n_max)
 
     class Smaller:  # a library whose struct differs from runtime/barriers/cbf2d.py's mirror
         model, n_max = lib.model, lib.n_max
@@ -167,9 +170,9 @@ def test_c_pipeline_errors(lib, monkeypatch) -> None:
 
 
 def test_struct_mirror_matches_the_library(lib) -> None:
-    from runtime.barriers.cbf2d import _Dp2dArgs
+    from runtime.barriers.abi import Dp2dArgs
 
-    assert lib.driver("dp2d_args_size")() == C.sizeof(_Dp2dArgs)
+    assert lib.driver("dp2d_args_size")() == C.sizeof(Dp2dArgs)
 
 
 def test_c_records_are_complete_and_independent() -> None:

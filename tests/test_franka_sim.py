@@ -12,6 +12,7 @@ import pytest
 
 from runtime.barriers.barrier import Alpha0Schedule
 from runtime.barriers.cbf3d import DirectionalProjectionCbf3D
+from runtime.barriers.trigger import distance_rate, extended_trigger
 from runtime.geometry.polytope import ConvexPolytope
 from runtime.geometry.rotation import exp_so3
 from runtime.robots.franka import FrankaModel
@@ -22,7 +23,6 @@ from sims.franka.scenario import load_scenario
 from sims.franka.simulate import simulate
 from sims.franka.world import PandaPlant, Referee
 from sims.run_metrics import H_TOL, activations
-from sims.trigger import distance_rate, extended_trigger
 
 # Regression values of the shipped scenario (sims/franka/scenario.json). The closed loop is sensitive to
 # round-off once the block slides along the cube (hull switches of the projections): perturbing q0 by 1e-6 rad

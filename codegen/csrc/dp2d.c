@@ -7,6 +7,8 @@
 #include "dp2d.h"
 
 #define NMAX @MODEL_UPPER@_N_MAX
+/* 2^32: |v_rel| outside [2^-32, 2^32] reaches seg2d rescaled (runtime/barriers/base.py SPEED_RANGE) */
+#define DP2D_SPEED_RANGE 4294967296.0
 
 /* Edge parameter and side of q: u = (q - z) / e = ur + i ui, computed as numpy divides complex128 (Smith's
  * method), so that both implementations see the same Re u (projection onto the edge) and Im u (sign of
@@ -162,6 +164,7 @@ int @MODEL@_dp2d_call(const @MODEL@_dp2d_args *a) {
     double xrx = x[6] - x[0], xry = x[7] - x[1];
     double vrx = x[9] - x[3], vry = x[10] - x[4];
     double speed = hypot(vrx, vry);
+    if (!isfinite(speed)) return @MODEL_UPPER@_DP2D_NONFINITE; /* v_B - v_A overflows */
     int active = xrx * vrx + xry * vry <= 0.0 && speed >= a->v_floor; /* eqs. 36, 42 + floor */
 
     double dist[6];
@@ -178,8 +181,15 @@ int @MODEL@_dp2d_call(const @MODEL@_dp2d_args *a) {
 
     /* alpha depends on v_rel only through its direction: below the floor evaluate along a unit stand-in,
      * v_rel/|v_rel|, else -x_rel/|x_rel| (B heading straight at A), else world x. */
-    double vel_a[2] = {x[3], x[4]}, vel_b[2] = {x[9], x[10]};
-    if (speed < a->v_floor) {
+    double vel_a[2] = {x[3], x[4]}, vel_b[2] = {x[9], x[10]}, vscale = 1.0;
+    if (speed >= a->v_floor && (speed > DP2D_SPEED_RANGE || speed < 1.0 / DP2D_SPEED_RANGE)) {
+        /* seg2d squares v_rel: pass v_rel 2^-e (exact, |.| in [0.5, 1)) and scale its gradient back */
+        int e;
+        (void)frexp(speed, &e);
+        vscale = ldexp(1.0, -e);
+        vel_a[0] = vel_a[1] = 0.0;
+        vel_b[0] = ldexp(vrx, -e); vel_b[1] = ldexp(vry, -e);
+    } else if (speed < a->v_floor) {
         double dist_c = hypot(xrx, xry);
         vel_a[0] = vel_a[1] = 0.0;
         if (speed > 0.0) {
@@ -193,6 +203,7 @@ int @MODEL@_dp2d_call(const @MODEL@_dp2d_args *a) {
     double alpha, *grad = out + @MODEL_UPPER@_DP2D_OUT_GRAD;
     if (seg2d(a, x, vel_a, vel_b, &alpha, grad, grad + 5) != 0) return @MODEL_UPPER@_DP2D_SEG2D_STATUS;
     if (!active && !(a->grad_mode && speed >= a->v_floor)) memset(grad, 0, 10 * sizeof(double));
+    if (vscale != 1.0) { grad[3] *= vscale; grad[4] *= vscale; grad[8] *= vscale; grad[9] *= vscale; }
 
     out[@MODEL_UPPER@_DP2D_OUT_H] = alpha - alpha0;
     out[@MODEL_UPPER@_DP2D_OUT_ALPHA] = alpha;

@@ -18,6 +18,8 @@ from typing import Any, TypeVar
 import numpy as np
 from numpy.typing import NDArray
 
+from runtime.barriers.options import non_negative, positive
+
 Array = NDArray[np.float64]
 _R = TypeVar("_R")
 
@@ -231,12 +233,11 @@ class Alpha0Schedule:
     constant: float | None = None
 
     def __post_init__(self) -> None:
-        if self.constant is None and not (self.tau > 0 and math.isfinite(self.tau)):
-            raise ValueError(f"tau must be a positive finite number, got {self.tau!r}")
-        if not (self.delta >= 0 and math.isfinite(self.delta)):
-            raise ValueError(f"delta must be a non-negative finite number, got {self.delta!r}")
-        if self.constant is not None and not (self.constant > 0 and math.isfinite(self.constant)):
-            raise ValueError(f"constant alpha0 must be positive and finite, got {self.constant!r}")
+        if self.constant is None:
+            object.__setattr__(self, "tau", positive("tau", self.tau))
+        object.__setattr__(self, "delta", non_negative("delta", self.delta))
+        if self.constant is not None:
+            object.__setattr__(self, "constant", positive("alpha0", self.constant))
 
     def value(self, d_min: float) -> float:
         """α0 for a minimum distance d_min [m] (eq. 37)."""

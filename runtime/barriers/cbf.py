@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from runtime.barriers.barrier import Alpha0Schedule, CbfEvaluation
+from runtime.barriers.options import check_names, positive
 from runtime.errors import GeometryError
 from runtime.solver.min_scaling import lse_offset
 
@@ -29,7 +30,8 @@ class DirectionalProjectionCbf:
     shape_a, shape_b
         2D: (N, 2) convex polygons in their body frames [m]. 3D: (K, 3) vertex sets or ConvexPolytope.
     kappa : float
-        LogSumExp sharpness κ of the projected polygons (3D only; the 2D segments of eq. 42 need none).
+        LogSumExp sharpness κ > 0 of the projected polygons (3D only; the 2D segments of eq. 42 need none,
+        but it is validated in 2D too).
     tau : float
         Decay τ [1/m] of α0 = exp(−τ·d_min) + δ (eq. 37).
     delta : float, optional
@@ -38,7 +40,8 @@ class DirectionalProjectionCbf:
     alpha0 : float, optional
         A constant α0 instead of eq. 37.
     **options
-        Passed to the 2D or 3D implementation (e.g. ``v_floor``, ``alpha0_rate``).
+        Passed to the 2D or 3D implementation (``OPTIONS`` of each class, e.g. ``v_floor``, ``gradients``);
+        an unknown name raises InvalidParameterError.
     """
 
     def __init__(
@@ -49,9 +52,11 @@ class DirectionalProjectionCbf:
         if _dimension(shape_b) != dim:
             raise GeometryError("shapes A and B must both be 2D or both 3D")
         self.dim = dim
+        kappa = positive("kappa", kappa)  # checked in 2D too, where eq. 42 does not use it
         if dim == 2:
             from runtime.barriers.cbf2d import DirectionalProjectionCbf2D
 
+            check_names("2D", options, DirectionalProjectionCbf2D.OPTIONS)
             schedule = Alpha0Schedule(tau=tau, delta=0.0 if delta is None else delta, constant=alpha0)
             self.impl: Any = DirectionalProjectionCbf2D(shape_a, shape_b, schedule, **options)
         else:
@@ -59,13 +64,15 @@ class DirectionalProjectionCbf:
             from runtime.geometry.polytope import ConvexPolytope
             from runtime.native.library import load_library
 
-            n_max = load_library().n_max
-            d = lse_offset(n_max, kappa) if delta is None else delta  # eq. 22 for the largest hull
+            check_names("3D", options, DirectionalProjectionCbf3D.OPTIONS)
+            lib = options.get("library") or load_library()
+            d = lse_offset(lib.n_max, kappa) if delta is None else delta  # eq. 22 for the largest hull
             schedule = Alpha0Schedule(tau=tau, delta=d, constant=alpha0)
             pa = shape_a if isinstance(shape_a, ConvexPolytope) else ConvexPolytope.from_points(shape_a)
             pb = shape_b if isinstance(shape_b, ConvexPolytope) else ConvexPolytope.from_points(shape_b)
             self.impl = DirectionalProjectionCbf3D(pa, pb, kappa, schedule, **options)
         self.alpha0 = schedule
+        self.always_gradients: bool = self.impl.always_gradients  # what LatchedBarrier checks
 
     def evaluate(self, *args: Any, **kwargs: Any) -> CbfEvaluation:
         """Evaluate h, α*, α0, α̇0, the trigger and the state gradients (see the 2D/3D classes)."""

@@ -121,6 +121,32 @@ class ConvexPolytope:
         tris = [(f[0], f[i], f[i + 1]) for f in self.faces for i in range(1, len(f) - 1)]
         return np.array(tris, dtype=np.intp)
 
+    def max_outline_vertices(self) -> int:
+        """Largest vertex count of the outline (projected hull) over all projection directions.
+
+        The outline along u is the cycle of edges whose two facets face opposite ways, sign(n₁·u) ≠
+        sign(n₂·u); its count is constant on each cell of the arrangement of the great circles n_f·u = 0.
+        Every cell has a corner ±(n_i × n_j) and is one of the four quadrants there, so the directions
+        ±(n_i × n_j) + ε(±n_i ± n_j) visit every cell. Used to reject, at construction, shapes whose
+        outline the α* solver (at most n_max vertices per polygon) could not take (issue 10.8).
+        """
+        edges: dict[tuple[int, int], list[int]] = {}
+        for fi, f in enumerate(self.faces):
+            for a, b in zip(f.tolist(), np.roll(f, -1).tolist(), strict=True):
+                edges.setdefault((min(a, b), max(a, b)), []).append(fi)
+        pairs = np.array([fs for fs in edges.values() if len(fs) == 2], dtype=np.intp)
+        n = self.normals
+        i, j = np.triu_indices(n.shape[0], k=1)
+        c = np.cross(n[i], n[j])
+        norm = np.linalg.norm(c, axis=1)
+        ok = norm > 1e-9
+        c, ni, nj = c[ok] / norm[ok, None], n[i[ok]], n[j[ok]]
+        eps = 1e-7
+        dirs = [sc * c + eps * (s1 * ni + s2 * nj) for sc in (1.0, -1.0) for s1 in (1.0, -1.0)
+                for s2 in (1.0, -1.0)]
+        side = np.sign(np.concatenate(dirs) @ n.T)
+        return int(np.max(np.sum(side[:, pairs[:, 0]] * side[:, pairs[:, 1]] < 0, axis=1)))
+
     def world_vertices(self, position: ArrayLike, rotation: ArrayLike) -> Array:
         """Vertices in W, p_k = r + R q_k [m], for pose (r, ᵂR_body)."""
         return np.asarray(position, dtype=float) + self.vertices @ np.asarray(rotation, dtype=float).T

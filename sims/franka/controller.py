@@ -42,11 +42,11 @@ import numpy as np
 
 from runtime.barriers.barrier import Array, BodyRates, CbfEvaluation
 from runtime.barriers.cbf3d import DirectionalProjectionCbf3D
+from runtime.barriers.trigger import LatchedBarrier
 from runtime.control.cbf_qp import BodyState, CbfQpController, StepRecord
 from runtime.geometry.polytope import ConvexPolytope
 from runtime.robots.franka import FrankaModel, FrankaTerms
 from sims.franka.scenario import Scenario
-from sims.trigger import LatchedBarrier
 
 #: Braking gain k_b [1/s] of the last fallback link (ẍ = −k_b ẋ).
 BRAKE_GAIN = 20.0

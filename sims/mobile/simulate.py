@@ -26,11 +26,11 @@ import numpy as np
 
 from runtime.barriers.barrier import Array, CbfEvaluation
 from runtime.barriers.cbf2d import DirectionalProjectionCbf2D
+from runtime.barriers.trigger import LatchedBarrier
 from runtime.control.cbf_qp import BodyState, CbfQpController, ObstacleTerm
 from sims.mobile.scenario import Scenario
 from sims.mobile.unicycle import barrier_rates, body_state, rk4_step
 from sims.mobile.world import World
-from sims.trigger import LatchedBarrier
 
 STATUS_NOMINAL = "nominal"  # no CBF: clipped u_ref applied
 

@@ -1,0 +1,52 @@
+"""The one native-binding helper of the barriers: bind a driver's struct (size-checked), call it, map errors.
+
+The struct classes and the status table live in :mod:`runtime.barriers.abi`; this module only connects them
+to a loaded :class:`runtime.native.library.Library`.
+"""
+
+from __future__ import annotations
+
+import ctypes as C
+from typing import Any, Generic, TypeVar
+
+from runtime.barriers.abi import driver_error
+from runtime.errors import GeneratedCodeStale
+
+S = TypeVar("S", bound=C.Structure)
+
+
+class NativeDriver(Generic[S]):
+    """``<model>_<name>_call(const args*)`` of the library with its argument struct preallocated.
+
+    Parameters
+    ----------
+    lib
+        The loaded library (``lib.driver(short)`` gives typed C functions).
+    name : {"dp2d", "dp3d"}
+        Driver name; ``<name>_args_size()`` must equal ``sizeof(struct_type)``.
+    struct_type
+        The ctypes mirror from :mod:`runtime.barriers.abi`.
+
+    Raises
+    ------
+    GeneratedCodeStale
+        The library lacks the driver or its struct has another size.
+    """
+
+    def __init__(self, lib: Any, name: str, struct_type: type[S]) -> None:
+        self.name = name
+        self._fn = lib.driver(f"{name}_call")  # typed by native/signatures.py; GeneratedCodeStale if absent
+        size = int(lib.driver(f"{name}_args_size")())
+        if size != C.sizeof(struct_type):
+            raise GeneratedCodeStale(f"{name}_args layout differs between the library and runtime/barriers/abi.py;"
+                                     " run `make generate && make build`", c=size, python=C.sizeof(struct_type))
+        self.args: S = struct_type()
+        self._ptr = C.addressof(self.args)
+
+    def call(self) -> int:
+        """Run the driver on ``self.args`` (the caller holds the barrier's lock); returns the raw status."""
+        return int(self._fn(self._ptr))
+
+    def error(self, status: int, **context: Any) -> Exception:
+        """The typed error for a nonzero status (:func:`runtime.barriers.abi.driver_error`)."""
+        return driver_error(self.name, status, context)
