@@ -8,10 +8,10 @@ repeated ``rounds`` times; one ``perf_counter_ns`` pair around each ``evaluate``
   obstacle of
   Simulation 1 at their scenario velocities, 10 ms steps. Its ``timings["c"]`` [s] is the one C call
   (the dp2d driver); the share outside it is the Python work around the generated code.
-* 3D (:class:`runtime.barriers.cbf3d.DirectionalProjectionCbf3D`): the paper's grasped block and cube
-  (section VI-B),
-  2 ms steps, both rotating. Its ``timings`` [s] are ``c`` (input copies + C pipeline call), ``distance`` (coal
-  d_min, α0, α̇0) and ``total``; 1 − c/total is a lower bound of the Python share (``c`` includes copies).
+* 3D (:class:`runtime.barriers.cbf3d.DirectionalProjectionCbf3D`): the paper's grasped block and
+  cube (section VI-B),
+  2 ms steps, both rotating. Its ``timings`` [s] are ``c`` (input copies + C pipeline call), ``distance``
+  (coal d_min, α0, α̇0) and ``total``; 1 − c/total is a lower bound of the Python share (``c`` includes copies).
 """
 
 from __future__ import annotations

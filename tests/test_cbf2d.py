@@ -155,7 +155,8 @@ def test_speed_floor_convention(build) -> None:
                    (np.ones(2), np.ones(2))):
         ev = cbf.evaluate(**base, vel_a=va, vel_b=vb)
         assert not ev.active and ev.alpha == math.inf and ev.h == math.inf
-        assert ev.d_min == pytest.approx(d_ref, abs=1e-10) and ev.alpha0 == pytest.approx(SCHEDULE.value(d_ref))
+        assert ev.d_min == pytest.approx(d_ref, abs=1e-10)
+        assert ev.alpha0 == pytest.approx(SCHEDULE.value(d_ref))
         for g in (ev.grad_a, ev.grad_b):
             assert not np.any(g.position) and not np.any(g.orientation) and not np.any(g.velocity)
     same = cbf.evaluate(np.zeros(2), 0.0, np.zeros(2), np.zeros(2), 0.5, np.zeros(2))

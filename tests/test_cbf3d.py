@@ -485,7 +485,8 @@ def test_octagonal_prism_rejected_hexagonal_prism_accepted(lib):
     def prism(n: int) -> ConvexPolytope:
         t = np.arange(n) * 2 * np.pi / n
         ring = np.c_[np.cos(t), np.sin(t)] * 0.1
-        return ConvexPolytope.from_points(np.r_[np.c_[ring, np.full(n, -0.05)], np.c_[ring, np.full(n, 0.05)]])
+        caps = np.c_[ring, np.full(n, -0.05)], np.c_[ring, np.full(n, 0.05)]
+        return ConvexPolytope.from_points(np.r_[caps])
 
     octagon, hexagon = prism(8), prism(6)
     assert (octagon.n_vertices, octagon.max_outline_vertices()) == (16, 10)

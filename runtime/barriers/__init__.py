@@ -1,4 +1,7 @@
-"""Barriers: h = α* − α0 along the relative velocity (eqs. 33–38, 42) in 2D and 3D; records, Lie terms, trigger.
+"""Barriers: h = α* − α0 along the relative velocity (eqs. 33–38, 42) in 2D and 3D.
+
+Records and Lie terms (barrier), options, the shared base, the 2D/3D classes, the NumPy 2D reference and
+the latched trigger.
 
 Lazy exports (``from runtime.barriers import LatchedBarrier``) keep ``import runtime.barriers`` cheap.
 """

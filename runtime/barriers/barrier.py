@@ -136,13 +136,15 @@ def lie_derivatives(
 
 def flat_gradient(g: BodyGradient) -> list[float]:
     """(position, orientation, velocity) of ``g`` as one plain-float list."""
-    return g.position.tolist() + g.orientation.tolist() + g.velocity.tolist()
+    out: list[float] = g.position.tolist() + g.orientation.tolist() + g.velocity.tolist()
+    return out
 
 
 def flat_drift(r: BodyRates) -> list[float]:
     """Drift rates in the order of :func:`flat_gradient`, as one plain-float list."""
     try:
-        return r.position.tolist() + r.orientation.tolist() + r.velocity.tolist()
+        out: list[float] = r.position.tolist() + r.orientation.tolist() + r.velocity.tolist()
+        return out
     except AttributeError:  # fields given as sequences rather than arrays
         return _as_list(r.position) + _as_list(r.orientation) + _as_list(r.velocity)
 

@@ -80,20 +80,44 @@ class ProjectionBarrier:
     def _gradient(self, g: Array, i: int) -> BodyGradient:
         """BodyGradient of views into g[i : i + n] = ∂α/∂(position, orientation, velocity)."""
         d, o = self._dim, self._orient
-        return fast_record(BodyGradient, {"position": g[i:i + d], "orientation": g[i + d:i + d + o],
-                                          "velocity": g[i + d + o:i + self._n_grad]})
+        return fast_record(
+            BodyGradient,
+            {
+                "position": g[i : i + d],
+                "orientation": g[i + d : i + d + o],
+                "velocity": g[i + d + o : i + self._n_grad],
+            },
+        )
 
-    def _record(self, alpha: float, alpha0: float, alpha0_dot: float, d_min: float, active: bool,
-                grad: Array, timings: dict[str, float]) -> CbfEvaluation:
+    def _record(
+        self,
+        alpha: float,
+        alpha0: float,
+        alpha0_dot: float,
+        d_min: float,
+        active: bool,
+        grad: Array,
+        timings: dict[str, float],
+    ) -> CbfEvaluation:
         """The evaluation record (``grad``: both bodies' gradients, owned by the record)."""
         n = self._n_grad
-        return fast_record(CbfEvaluation, {
-            "h": alpha - alpha0, "alpha": alpha, "alpha0": alpha0, "alpha0_dot": alpha0_dot, "d_min": d_min,
-            "active": active, "grad_a": self._gradient(grad, 0), "grad_b": self._gradient(grad, n),
-            "timings": timings,
-        })
+        return fast_record(
+            CbfEvaluation,
+            {
+                "h": alpha - alpha0,
+                "alpha": alpha,
+                "alpha0": alpha0,
+                "alpha0_dot": alpha0_dot,
+                "d_min": d_min,
+                "active": active,
+                "grad_a": self._gradient(grad, 0),
+                "grad_b": self._gradient(grad, n),
+                "timings": timings,
+            },
+        )
 
-    def _below_floor(self, alpha0: float, alpha0_dot: float, d_min: float,
-                     timings: dict[str, float]) -> CbfEvaluation:
+    def _below_floor(
+        self, alpha0: float, alpha0_dot: float, d_min: float, timings: dict[str, float]
+    ) -> CbfEvaluation:
         """The record below the speed floor (module docstring): α = h = +inf, no gradients, inactive."""
         return self._record(math.inf, alpha0, alpha0_dot, d_min, False, np.zeros(2 * self._n_grad), timings)

@@ -76,7 +76,8 @@ class DirectionalProjectionCbf:
 
     def evaluate(self, *args: Any, **kwargs: Any) -> CbfEvaluation:
         """Evaluate h, α*, α0, α̇0, the trigger and the state gradients (see the 2D/3D classes)."""
-        return self.impl.evaluate(*args, **kwargs)
+        ev: CbfEvaluation = self.impl.evaluate(*args, **kwargs)
+        return ev
 
 
 def _dimension(shape: Any) -> int:

@@ -43,8 +43,20 @@ from runtime.geometry.polygon import check_polygon
 from runtime.geometry.polygon2d import as_ccw, pad_vertices
 
 DEFAULT_SMOOTHING = 1.0e-3  # m
-_STATE_NAMES = ("pos_a", "pos_a", "heading_a", "vel_a", "vel_a", "heading_rate_a",
-                "pos_b", "pos_b", "heading_b", "vel_b", "vel_b", "heading_rate_b")
+_STATE_NAMES = (
+    "pos_a",
+    "pos_a",
+    "heading_a",
+    "vel_a",
+    "vel_a",
+    "heading_rate_a",
+    "pos_b",
+    "pos_b",
+    "heading_b",
+    "vel_b",
+    "vel_b",
+    "heading_rate_b",
+)
 
 
 class DirectionalProjectionCbf2D(ProjectionBarrier):
@@ -106,8 +118,12 @@ class DirectionalProjectionCbf2D(ProjectionBarrier):
         self._out = np.zeros(DP2D_OUT_SIZE)
         self._out_head, self._out_grad = self._out[:6], self._out[DP2D_OUT_GRAD:]  # h … active; gradients
         sched, a = self.alpha0, self._driver.args
-        a.va, a.vb, a.ma, a.mb = (self._va.ctypes.data, self._vb.ctypes.data, self._ma.ctypes.data,
-                                  self._mb.ctypes.data)
+        a.va, a.vb, a.ma, a.mb = (
+            self._va.ctypes.data,
+            self._vb.ctypes.data,
+            self._ma.ctypes.data,
+            self._mb.ctypes.data,
+        )
         a.state, a.out = self._x.ctypes.data, self._out.ctypes.data
         a.v_floor, a.eps, a.fd_step = self.v_floor, self.smoothing, self.fd_step
         a.tau, a.delta = float(sched.tau), float(sched.delta)
@@ -157,12 +173,26 @@ class DirectionalProjectionCbf2D(ProjectionBarrier):
         with self._lock:
             t0 = time.perf_counter() if timed else 0.0
             try:
-                (pax, pay), (vax, vay), (pbx, pby), (vbx, vby) = pos_a, vel_a, pos_b, vel_b
-                self._x[:] = (pax, pay, heading_a, vax, vay, heading_rate_a,
-                              pbx, pby, heading_b, vbx, vby, heading_rate_b)  # dp2d.h layout
+                state: Any = (pos_a, vel_a, pos_b, vel_b)  # unpacking checks each is a 2-vector
+                (pax, pay), (vax, vay), (pbx, pby), (vbx, vby) = state
+                self._x[:] = (
+                    pax,
+                    pay,
+                    heading_a,
+                    vax,
+                    vay,
+                    heading_rate_a,
+                    pbx,
+                    pby,
+                    heading_b,
+                    vbx,
+                    vby,
+                    heading_rate_b,
+                )  # dp2d.h layout
             except (TypeError, ValueError, IndexError):
-                raise _state_error(pos_a, heading_a, vel_a, pos_b, heading_b, vel_b, heading_rate_a,
-                                   heading_rate_b) from None
+                raise _state_error(
+                    pos_a, heading_a, vel_a, pos_b, heading_b, vel_b, heading_rate_a, heading_rate_b
+                ) from None
             t1 = time.perf_counter() if timed else 0.0
             st = self._driver.call()
             t2 = time.perf_counter() if timed else 0.0
@@ -170,7 +200,9 @@ class DirectionalProjectionCbf2D(ProjectionBarrier):
                 raise self._driver.error(st, **self._context())
             _, alpha, alpha0, alpha0_dot, d_min, active = self._out_head.tolist()
             speed = float(self._out[DP2D_OUT_SPEED])
-            g = self._out_grad.copy()  # zero when inactive unless gradients="always" (the C pipeline clears it)
+            g = (
+                self._out_grad.copy()
+            )  # zero when inactive unless gradients="always" (the C pipeline clears it)
         timings = {"c": t2 - t1, "total": time.perf_counter() - t0} if timed else {}
         if speed < self.v_floor:
             return self._below_floor(alpha0, alpha0_dot, d_min, timings)
@@ -179,14 +211,25 @@ class DirectionalProjectionCbf2D(ProjectionBarrier):
     def _context(self) -> dict[str, Any]:
         """The state and set-up of the failed call, for the error."""
         x = self._x.tolist()
-        return {"pos_a": (x[0], x[1]), "heading_a": x[2], "vel_a": (x[3], x[4]), "heading_rate_a": x[5],
-                "pos_b": (x[6], x[7]), "heading_b": x[8], "vel_b": (x[9], x[10]), "heading_rate_b": x[11],
-                "alpha": float(self._out[1]), "speed": float(self._out[DP2D_OUT_SPEED]),
-                "n_vertices_a": self.shape_a.shape[0], "n_vertices_b": self.shape_b.shape[0]}
+        return {
+            "pos_a": (x[0], x[1]),
+            "heading_a": x[2],
+            "vel_a": (x[3], x[4]),
+            "heading_rate_a": x[5],
+            "pos_b": (x[6], x[7]),
+            "heading_b": x[8],
+            "vel_b": (x[9], x[10]),
+            "heading_rate_b": x[11],
+            "alpha": float(self._out[1]),
+            "speed": float(self._out[DP2D_OUT_SPEED]),
+            "n_vertices_a": self.shape_a.shape[0],
+            "n_vertices_b": self.shape_b.shape[0],
+        }
 
 
-def pose_distance(za: Any, zb: Any, pos_a: ArrayLike, heading_a: float, pos_b: ArrayLike,
-                  heading_b: float) -> DistanceResult:
+def pose_distance(
+    za: Any, zb: Any, pos_a: ArrayLike, heading_a: float, pos_b: ArrayLike, heading_b: float
+) -> DistanceResult:
     """d_min and witness points of body-frame polygons ``za``, ``zb`` (vertices as x + iy) at two poses."""
     pa, pb = _point("pos_a", pos_a), _point("pos_b", pos_b)
     wa = za * complex(math.cos(heading_a), math.sin(heading_a)) + complex(*pa)  # w = p + e^{iθ} v
@@ -212,14 +255,19 @@ def _scalar(name: str, v: Any) -> float:
         raise InvalidParameterError(f"{name} must be a real number", **{name: v}) from None
 
 
-def _state_error(pos_a: Any, heading_a: Any, vel_a: Any, pos_b: Any, heading_b: Any, vel_b: Any,
-                 rate_a: Any, rate_b: Any) -> Exception:
+def _state_error(
+    pos_a: Any, heading_a: Any, vel_a: Any, pos_b: Any, heading_b: Any, vel_b: Any, rate_a: Any, rate_b: Any
+) -> Exception:
     """The typed error for a state that does not fit the (p, θ, v, ω) layout (slow path only)."""
     try:
         for name, p in (("pos_a", pos_a), ("vel_a", vel_a), ("pos_b", pos_b), ("vel_b", vel_b)):
             _point(name, p)
-        for name, v in (("heading_a", heading_a), ("heading_b", heading_b), ("heading_rate_a", rate_a),
-                        ("heading_rate_b", rate_b)):
+        for name, v in (
+            ("heading_a", heading_a),
+            ("heading_b", heading_b),
+            ("heading_rate_a", rate_a),
+            ("heading_rate_b", rate_b),
+        ):
             _scalar(name, v)
     except (InvalidParameterError, TypeError, ValueError) as err:
         return err if isinstance(err, InvalidParameterError) else InvalidParameterError(str(err))
@@ -231,4 +279,3 @@ def _library() -> Any:
     from runtime.native.library import load_library
 
     return load_library()
-

@@ -102,19 +102,25 @@ class DirectionalProjectionCbf3D(ProjectionBarrier):
         library: Library | None = None,
         gradients: str = "when_active",
     ) -> None:
-        super().__init__(alpha0, BarrierOptions.checked(v_floor, alpha0_rate, fd_step, gradients,
-                                                        record_timings), dim=3)
+        super().__init__(
+            alpha0, BarrierOptions.checked(v_floor, alpha0_rate, fd_step, gradients, record_timings), dim=3
+        )
         self.kappa = positive("kappa", kappa)
         self.warm_start = flag("warm_start", warm_start)
-        iters, tol_, htol = count("max_iter", max_iter, 1, MAX_ITER_LIMIT), positive("tol", tol), positive(
-            "hull_tol", hull_tol)
+        iters, tol_, htol = (
+            count("max_iter", max_iter, 1, MAX_ITER_LIMIT),
+            positive("tol", tol),
+            positive("hull_tol", hull_tol),
+        )
         self.lib = library or load_library()
         for name, s in (("shape_a", shape_a), ("shape_b", shape_b)):
             _check_shape(name, s, self.lib.k_max, self.lib.n_max)
         if f"{self.lib.model}_proj3d" not in self.lib.manifest["functions"]:
-            raise GeneratedCodeStale("the generated code lacks the 3D projection: add 'codegen.projection3d' to "
-                                     "codegen/registry.py, then run `make generate && make build`",
-                                     library=str(self.lib.path))
+            raise GeneratedCodeStale(
+                "the generated code lacks the 3D projection: add 'codegen.projection3d' to "
+                "codegen/registry.py, then run `make generate && make build`",
+                library=str(self.lib.path),
+            )
         self._driver = NativeDriver(self.lib, "dp3d", Dp3dArgs)
         self.shape_a, self.shape_b = shape_a, shape_b
         self._dist = PairDistance(shape_a, shape_b)
@@ -142,9 +148,14 @@ class DirectionalProjectionCbf3D(ProjectionBarrier):
 
     def evaluate(
         self,
-        pos_a: ArrayLike, rot_a: ArrayLike, vel_a: ArrayLike,
-        pos_b: ArrayLike, rot_b: ArrayLike, vel_b: ArrayLike,
-        omega_a: ArrayLike | None = None, omega_b: ArrayLike | None = None,
+        pos_a: ArrayLike,
+        rot_a: ArrayLike,
+        vel_a: ArrayLike,
+        pos_b: ArrayLike,
+        rot_b: ArrayLike,
+        vel_b: ArrayLike,
+        omega_a: ArrayLike | None = None,
+        omega_b: ArrayLike | None = None,
     ) -> CbfEvaluation:
         """h, α*, α0, α̇0, d_min and the gradients of α* for the given states of A and B.
 
@@ -170,7 +181,8 @@ class DirectionalProjectionCbf3D(ProjectionBarrier):
                 self._rot_b[:] = rot_b
                 v = self._v
                 v[:] = vel_b
-                v -= vel_a
+                va: Any = vel_a
+                v -= va
             except (TypeError, ValueError, IndexError):
                 raise state_error(pos_a, rot_a, vel_a, pos_b, rot_b, vel_b) from None
             x = self._x.tolist()
@@ -200,8 +212,9 @@ class DirectionalProjectionCbf3D(ProjectionBarrier):
             t1 = time.perf_counter() if timed else 0.0
             for w in (omega_a, omega_b):
                 if w is not None and not math.isfinite((wa := np.asarray(w, dtype=float)) @ wa):
-                    raise NonFiniteInputError("angular velocity holds NaN or inf", omega_a=omega_a,
-                                              omega_b=omega_b)
+                    raise NonFiniteInputError(
+                        "angular velocity holds NaN or inf", omega_a=omega_a, omega_b=omega_b
+                    )
             d_min, a0, a0dot = self._alpha0(vel_a, vel_b, omega_a, omega_b)
             t2 = time.perf_counter() if timed else 0.0
             if moving and self.warm_start:  # the warm start is out[1:4] = (z, λ) itself (dp3d.h aliasing)
@@ -217,8 +230,9 @@ class DirectionalProjectionCbf3D(ProjectionBarrier):
             return self._below_floor(a0, a0dot, d_min, timings)
         return self._record(alpha, a0, a0dot, d_min, active, grad, timings)
 
-    def _alpha0(self, vel_a: ArrayLike, vel_b: ArrayLike, omega_a: ArrayLike | None,
-                omega_b: ArrayLike | None) -> tuple[float, float, float]:
+    def _alpha0(
+        self, vel_a: Any, vel_b: Any, omega_a: Any, omega_b: Any
+    ) -> tuple[float, float, float]:
         """(d_min [m], α0, α̇0 [1/s]) at the poses in the state buffer (eqs. 37, 38)."""
         ra, rb, rot_a, rot_b = self._ra, self._rb, self._rot_a, self._rot_b
         dist = self._dist.compute(ra, rot_a, rb, rot_b)
@@ -235,10 +249,15 @@ class DirectionalProjectionCbf3D(ProjectionBarrier):
 
     def _context(self) -> dict[str, Any]:
         out = self._out
-        return {"n_vertices_a": self._qa.shape[0], "n_vertices_b": self._qb.shape[0],
-                "iterations": int(out[DP3D_OUT_ITER]), "residual": float(out[DP3D_OUT_ITER + 1]),
-                "n_hull_a": int(out[DP3D_OUT_HULLS]), "n_hull_b": int(out[DP3D_OUT_HULLS + 1]),
-                "n_max": self.lib.n_max}
+        return {
+            "n_vertices_a": self._qa.shape[0],
+            "n_vertices_b": self._qb.shape[0],
+            "iterations": int(out[DP3D_OUT_ITER]),
+            "residual": float(out[DP3D_OUT_ITER + 1]),
+            "n_hull_a": int(out[DP3D_OUT_HULLS]),
+            "n_hull_b": int(out[DP3D_OUT_HULLS + 1]),
+            "n_max": self.lib.n_max,
+        }
 
     # --- diagnostics ---------------------------------------------------------------------------------------
     @property
@@ -266,11 +285,18 @@ def _check_shape(name: str, shape: Any, k_max: int, n_max: int) -> None:
     if not isinstance(shape, ConvexPolytope):
         raise InvalidParameterError(f"{name} must be a ConvexPolytope", **{name: type(shape).__name__})
     if shape.n_vertices > k_max:
-        raise TooManyVerticesError(f"{name} has more vertices than the generated projection supports (k_max); "
-                                   "regenerate with `python -m codegen --k-max K` and rebuild",
-                                   n_vertices=shape.n_vertices, k_max=k_max)
+        raise TooManyVerticesError(
+            f"{name} has more vertices than the generated projection supports (k_max); "
+            "regenerate with `python -m codegen --k-max K` and rebuild",
+            n_vertices=shape.n_vertices,
+            k_max=k_max,
+        )
     outline = shape.max_outline_vertices()
     if outline > n_max:
-        raise TooManyVerticesError(f"{name}'s outline along some directions has more vertices than the α* "
-                                   "solver supports (n_max); regenerate with `python -m codegen --n-max N` "
-                                   "and rebuild", max_outline_vertices=outline, n_max=n_max)
+        raise TooManyVerticesError(
+            f"{name}'s outline along some directions has more vertices than the α* "
+            "solver supports (n_max); regenerate with `python -m codegen --n-max N` "
+            "and rebuild",
+            max_outline_vertices=outline,
+            n_max=n_max,
+        )

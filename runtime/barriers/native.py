@@ -38,8 +38,12 @@ class NativeDriver(Generic[S]):
         self._fn = lib.driver(f"{name}_call")  # typed by native/signatures.py; GeneratedCodeStale if absent
         size = int(lib.driver(f"{name}_args_size")())
         if size != C.sizeof(struct_type):
-            raise GeneratedCodeStale(f"{name}_args layout differs between the library and runtime/barriers/abi.py;"
-                                     " run `make generate && make build`", c=size, python=C.sizeof(struct_type))
+            raise GeneratedCodeStale(
+                f"{name}_args layout differs between the library and runtime/barriers/abi.py;"
+                " run `make generate && make build`",
+                c=size,
+                python=C.sizeof(struct_type),
+            )
         self.args: S = struct_type()
         self._ptr = C.addressof(self.args)
 

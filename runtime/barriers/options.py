@@ -1,7 +1,7 @@
 """Barrier options: the one set of defaults, units and checks shared by the 2D and 3D barriers.
 
 Every check raises :class:`runtime.errors.InvalidParameterError` naming the option and the bad value. The
-conventions (speed floor, α̇0, gradients, timings) are documented on :class:`runtime.barriers.base.ProjectionBarrier`.
+conventions (speed floor, α̇0, gradients, timings) are documented in :mod:`runtime.barriers.base`.
 """
 
 from __future__ import annotations
@@ -29,8 +29,11 @@ Gradients = Literal["when_active", "always"]
 
 def finite_number(name: str, value: Any) -> float:
     """``value`` as a float, which must be a finite real number (not a bool, string or array)."""
-    if isinstance(value, bool) or getattr(value, "shape", ()) != () or (
-            not isinstance(value, (int, float)) and not hasattr(value, "__float__")):
+    if (
+        isinstance(value, bool)
+        or getattr(value, "shape", ()) != ()
+        or (not isinstance(value, (int, float)) and not hasattr(value, "__float__"))
+    ):
         raise InvalidParameterError(f"{name} must be a real number", **{name: value})
     try:
         out = float(value)
@@ -81,8 +84,9 @@ def check_names(kind: str, given: Iterable[str], accepted: Iterable[str]) -> Non
     known = tuple(accepted)
     unknown = sorted(set(given) - set(known))
     if unknown:
-        raise InvalidParameterError(f"unknown {kind} barrier option(s) {unknown}; accepted: {sorted(known)}",
-                                    unknown=unknown)
+        raise InvalidParameterError(
+            f"unknown {kind} barrier option(s) {unknown}; accepted: {sorted(known)}", unknown=unknown
+        )
 
 
 @dataclass(frozen=True)
@@ -110,15 +114,28 @@ class BarrierOptions:
     record_timings: bool = False
 
     @classmethod
-    def checked(cls, v_floor: Any = DEFAULT_V_FLOOR, alpha0_rate: Any = "analytic",
-                fd_step: Any = DEFAULT_FD_STEP, gradients: Any = "when_active",
-                record_timings: Any = False) -> BarrierOptions:
+    def checked(
+        cls,
+        v_floor: Any = DEFAULT_V_FLOOR,
+        alpha0_rate: Any = "analytic",
+        fd_step: Any = DEFAULT_FD_STEP,
+        gradients: Any = "when_active",
+        record_timings: Any = False,
+    ) -> BarrierOptions:
         """Validated options (InvalidParameterError naming the first bad one)."""
         floor = finite_number("v_floor", v_floor)
         if not floor >= MIN_V_FLOOR:
-            raise InvalidParameterError(f"v_floor must be at least {MIN_V_FLOOR:g} m/s (the velocity gradient "
-                                        "grows like 1/v_floor)", v_floor=v_floor, minimum=MIN_V_FLOOR)
+            raise InvalidParameterError(
+                f"v_floor must be at least {MIN_V_FLOOR:g} m/s (the velocity gradient grows like 1/v_floor)",
+                v_floor=v_floor,
+                minimum=MIN_V_FLOOR,
+            )
         rate: Any = choice("alpha0_rate", alpha0_rate, ("analytic", "finite_difference"))
         grads: Any = choice("gradients", gradients, ("when_active", "always"))
-        return cls(v_floor=floor, alpha0_rate=rate, fd_step=positive("fd_step", fd_step), gradients=grads,
-                   record_timings=flag("record_timings", record_timings))
+        return cls(
+            v_floor=floor,
+            alpha0_rate=rate,
+            fd_step=positive("fd_step", fd_step),
+            gradients=grads,
+            record_timings=flag("record_timings", record_timings),
+        )

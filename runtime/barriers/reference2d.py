@@ -47,20 +47,24 @@ class ReferenceCbf2D(ProjectionBarrier):
     """
 
     def __init__(
-        self, shape_a: ArrayLike, shape_b: ArrayLike, alpha0: Alpha0Schedule, v_floor: float = DEFAULT_V_FLOOR,
-        *, smoothing: float = DEFAULT_SMOOTHING, alpha0_rate: str = "analytic", fd_step: float = DEFAULT_FD_STEP,
-        record_timings: bool = False, gradients: str = "when_active", function: SegFunction | None = None,
-        n_max: int | None = None,
+        self, shape_a: ArrayLike, shape_b: ArrayLike, alpha0: Alpha0Schedule,
+        v_floor: float = DEFAULT_V_FLOOR, *, smoothing: float = DEFAULT_SMOOTHING,
+        alpha0_rate: str = "analytic", fd_step: float = DEFAULT_FD_STEP, record_timings: bool = False,
+        gradients: str = "when_active", function: SegFunction | None = None, n_max: int | None = None,
     ) -> None:  # fmt: skip
-        super().__init__(alpha0, BarrierOptions.checked(v_floor, alpha0_rate, fd_step, gradients,
-                                                        record_timings), dim=2)
+        super().__init__(
+            alpha0, BarrierOptions.checked(v_floor, alpha0_rate, fd_step, gradients, record_timings), dim=2
+        )
         self.smoothing = positive("smoothing", smoothing)
         if function is None:
             lib = _library()
             if n_max is not None and n_max != lib.n_max:
-                raise GeneratedCodeStale("the library was generated for another n_max; run "
-                                         "`python -m codegen --n-max N && make build`", n_max=n_max,
-                                         library_n_max=lib.n_max)
+                raise GeneratedCodeStale(
+                    "the library was generated for another n_max; run "
+                    "`python -m codegen --n-max N && make build`",
+                    n_max=n_max,
+                    library_n_max=lib.n_max,
+                )
             n_max, function = lib.n_max, lib.function(f"{lib.model}_seg2d")
         if n_max is None:
             raise GeneratedCodeStale("n_max is required when a seg2d function is passed explicitly")
@@ -80,13 +84,18 @@ class ReferenceCbf2D(ProjectionBarrier):
             bufs = function.inputs
             sizes = [b.size for b in bufs]
             if sizes != [2 * k, k, 2, 1, 2, 2 * k, k, 2, 1, 2, 1]:
-                raise GeneratedCodeStale("seg2d signature differs from this runtime's; run `make generate && "
-                                         "make build`", input_sizes=sizes, n_max=k)
+                raise GeneratedCodeStale(
+                    "seg2d signature differs from this runtime's; run `make generate && make build`",
+                    input_sizes=sizes,
+                    n_max=k,
+                )
             for i, const in ((0, self._va), (1, self._ma), (5, self._vb), (6, self._mb), (10, self._eps)):
                 bufs[i][:] = const
             self._buffers = bufs
 
-    def distance(self, pos_a: ArrayLike, heading_a: float, pos_b: ArrayLike, heading_b: float) -> DistanceResult:
+    def distance(
+        self, pos_a: ArrayLike, heading_a: float, pos_b: ArrayLike, heading_b: float
+    ) -> DistanceResult:
         """Exact d_min and witness points at the given poses (eq. 37)."""
         return pose_distance(self._za, self._zb, pos_a, heading_a, pos_b, heading_b)
 
@@ -102,9 +111,17 @@ class ReferenceCbf2D(ProjectionBarrier):
         xrx, xry, vrx, vry = pbx - pax, pby - pay, vbx - vax, vby - vay
         speed = math.hypot(vrx, vry)
         if not math.isfinite(pax + pay + pbx + pby + vax + vay + vbx + vby + tha + thb + wa + wb + speed):
-            raise NonFiniteInputError("CBF state holds NaN or inf (or v_rel = v_B − v_A overflows)",
-                                      pos_a=(pax, pay), heading_a=tha, vel_a=(vax, vay), heading_rate_a=wa,
-                                      pos_b=(pbx, pby), heading_b=thb, vel_b=(vbx, vby), heading_rate_b=wb)
+            raise NonFiniteInputError(
+                "CBF state holds NaN or inf (or v_rel = v_B − v_A overflows)",
+                pos_a=(pax, pay),
+                heading_a=tha,
+                vel_a=(vax, vay),
+                heading_rate_a=wa,
+                pos_b=(pbx, pby),
+                heading_b=thb,
+                vel_b=(vbx, vby),
+                heading_rate_b=wb,
+            )
         moving = speed >= self.v_floor
         active = xrx * vrx + xry * vry <= 0.0 and moving  # eqs. 36, 42 + floor
         with self._lock:
@@ -114,7 +131,9 @@ class ReferenceCbf2D(ProjectionBarrier):
             d_min = res.distance
             alpha0 = self.alpha0.value(d_min)
             if self.alpha0_rate == "analytic":
-                alpha0_dot = self.alpha0.rate(d_min, distance_rate(res, pa, (vax, vay), wa, pb, (vbx, vby), wb))
+                alpha0_dot = self.alpha0.rate(
+                    d_min, distance_rate(res, pa, (vax, vay), wa, pb, (vbx, vby), wb)
+                )
             else:
                 dt = self.fd_step
                 nxt = self.distance(pa + dt * np.array((vax, vay)), tha + dt * wa,
@@ -158,4 +177,8 @@ class ReferenceCbf2D(ProjectionBarrier):
                 self._va, self._ma, np.array((pax, pay)), np.array((tha,)), np.array((vax, vay)),
                 self._vb, self._mb, np.array((pbx, pby)), np.array((thb,)), np.array((vbx, vby)), self._eps,
             )  # fmt: skip
-        return float(np.ravel(out[0])[0]), np.array(out[1], dtype=float).ravel(), np.array(out[2], dtype=float).ravel()
+        return (
+            float(np.ravel(out[0])[0]),
+            np.array(out[1], dtype=float).ravel(),
+            np.array(out[2], dtype=float).ravel(),
+        )

@@ -22,21 +22,37 @@ def check_rotations(x: list[float]) -> None:
     Rejects scaled (2·I), reflected (−I) and sheared matrices, which the projection would silently use.
     """
     for name, i in (("rot_a", 3), ("rot_b", 15)):
-        a, b, c, d, e, f, g, h, k = x[i:i + 9]
-        err = max(abs(a * a + b * b + c * c - 1.0), abs(d * d + e * e + f * f - 1.0),
-                  abs(g * g + h * h + k * k - 1.0), abs(a * d + b * e + c * f), abs(a * g + b * h + c * k),
-                  abs(d * g + e * h + f * k), abs(a * (e * k - f * h) - b * (d * k - f * g) + c * (d * h - e * g)
-                                                 - 1.0))
+        a, b, c, d, e, f, g, h, k = x[i : i + 9]
+        err = max(
+            abs(a * a + b * b + c * c - 1.0),
+            abs(d * d + e * e + f * f - 1.0),
+            abs(g * g + h * h + k * k - 1.0),
+            abs(a * d + b * e + c * f),
+            abs(a * g + b * h + c * k),
+            abs(d * g + e * h + f * k),
+            abs(a * (e * k - f * h) - b * (d * k - f * g) + c * (d * h - e * g) - 1.0),
+        )
         if not err <= ROTATION_TOL:
-            raise InvalidParameterError(f"{name} must be a proper rotation matrix (RRᵀ = I, det R = +1)",
-                                        **{name: [x[i:i + 3], x[i + 3:i + 6], x[i + 6:i + 9]]},
-                                        deviation=err, tolerance=ROTATION_TOL)
+            raise InvalidParameterError(
+                f"{name} must be a proper rotation matrix (RRᵀ = I, det R = +1)",
+                **{name: [x[i : i + 3], x[i + 3 : i + 6], x[i + 6 : i + 9]]},
+                deviation=err,
+                tolerance=ROTATION_TOL,
+            )
 
 
-def state_error(pos_a: Any, rot_a: Any, vel_a: Any, pos_b: Any, rot_b: Any, vel_b: Any) -> InvalidParameterError:
+def state_error(
+    pos_a: Any, rot_a: Any, vel_a: Any, pos_b: Any, rot_b: Any, vel_b: Any
+) -> InvalidParameterError:
     """The typed error naming the first argument that is not a (3,) vector or a (3, 3) matrix."""
-    for name, val, shape in (("pos_a", pos_a, (3,)), ("rot_a", rot_a, (3, 3)), ("vel_a", vel_a, (3,)),
-                             ("pos_b", pos_b, (3,)), ("rot_b", rot_b, (3, 3)), ("vel_b", vel_b, (3,))):
+    for name, val, shape in (
+        ("pos_a", pos_a, (3,)),
+        ("rot_a", rot_a, (3, 3)),
+        ("vel_a", vel_a, (3,)),
+        ("pos_b", pos_b, (3,)),
+        ("rot_b", rot_b, (3, 3)),
+        ("vel_b", vel_b, (3,)),
+    ):
         try:
             got = np.asarray(val, dtype=float).shape
         except (TypeError, ValueError):

@@ -49,8 +49,15 @@ def distance_rate(ev: CbfEvaluation, schedule: Alpha0Schedule) -> float:
     return -ev.alpha0_dot / (schedule.tau * math.exp(-schedule.tau * ev.d_min))
 
 
-def extended_trigger(ev: CbfEvaluation, mode: str, was_imposed: bool, cosine: float, d_rate: float,
-                     release_cosine: float, release_speed: float) -> bool:
+def extended_trigger(
+    ev: CbfEvaluation,
+    mode: str,
+    was_imposed: bool,
+    cosine: float,
+    d_rate: float,
+    release_cosine: float,
+    release_speed: float,
+) -> bool:
     """Whether the latch imposes the constraint although eq. 36 does not (``ev.active`` False).
 
     Parameters
@@ -83,13 +90,20 @@ class LatchedBarrier:
     remembers whether the constraint was imposed (not thread-safe: share the wrapped barrier, not the latch).
     """
 
-    def __init__(self, barrier: Any, schedule: Alpha0Schedule, release_cosine: float,
-                 release_speed: float, mode: str = "latched") -> None:
+    def __init__(
+        self,
+        barrier: Any,
+        schedule: Alpha0Schedule,
+        release_cosine: float,
+        release_speed: float,
+        mode: str = "latched",
+    ) -> None:
         mode = choice("mode", mode, TRIGGERS)
         impl = getattr(barrier, "impl", barrier)  # the facade forwards to its 2D/3D implementation
         if mode == "latched" and not getattr(impl, "always_gradients", False):
-            raise InvalidParameterError("the wrapped barrier must be built with gradients='always'",
-                                        barrier=type(barrier).__name__)
+            raise InvalidParameterError(
+                "the wrapped barrier must be built with gradients='always'", barrier=type(barrier).__name__
+            )
         if not isinstance(schedule, Alpha0Schedule):
             raise InvalidParameterError("schedule must be an Alpha0Schedule", schedule=schedule)
         self.barrier, self.schedule, self.mode = barrier, schedule, mode
@@ -99,10 +113,17 @@ class LatchedBarrier:
         self.latched_only = False
 
     def evaluate(self, *args: Any, **kwargs: Any) -> CbfEvaluation:
-        ev = self.barrier.evaluate(*args, **kwargs)
+        ev: CbfEvaluation = self.barrier.evaluate(*args, **kwargs)
         pos_a, vel_a, pos_b, vel_b = (np.asarray(args[i], dtype=float) for i in (0, 2, 3, 5))
-        latched = extended_trigger(ev, self.mode, self.imposed, centroid_cosine(pos_a, vel_a, pos_b, vel_b),
-                                   distance_rate(ev, self.schedule), self.release_cosine, self.release_speed)
+        latched = extended_trigger(
+            ev,
+            self.mode,
+            self.imposed,
+            centroid_cosine(pos_a, vel_a, pos_b, vel_b),
+            distance_rate(ev, self.schedule),
+            self.release_cosine,
+            self.release_speed,
+        )
         if latched:
             ev = replace(ev, active=True)
         self.latched_only = latched
