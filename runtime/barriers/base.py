@@ -30,12 +30,13 @@ from typing import ClassVar
 
 import numpy as np
 
-from runtime.barriers.barrier import Alpha0Schedule, Array, BodyGradient, CbfEvaluation, fast_record
+from runtime.barriers.barrier import Alpha0Schedule, Array, BodyGradient, CbfEvaluation
 from runtime.barriers.options import BarrierOptions
 from runtime.errors import InvalidParameterError
 
 #: |v_rel| outside [1/SPEED_RANGE, SPEED_RANGE] is rescaled by a power of two before the kernel squares it.
 SPEED_RANGE = 2.0**32
+_new = object.__new__
 
 
 def velocity_scale(speed: float) -> float:
@@ -74,47 +75,25 @@ class ProjectionBarrier:
         self._lock = threading.Lock()
         self._dim = dim
         self._orient = 1 if dim == 2 else 3
-        self._n_grad = dim + self._orient + dim  # (position, orientation, velocity) of one body
+        self._n_grad = n = dim + self._orient + dim  # (position, orientation, velocity) of one body
+        d, o = dim, self._orient
+        self._slices = tuple(slice(i + a, i + b) for i in (0, n) for a, b in ((0, d), (d, d + o), (d + o, n)))
 
-    # --- records -------------------------------------------------------------------------------------------
-    def _gradient(self, g: Array, i: int) -> BodyGradient:
-        """BodyGradient of views into g[i : i + n] = ∂α/∂(position, orientation, velocity)."""
-        d, o = self._dim, self._orient
-        return fast_record(
-            BodyGradient,
-            {
-                "position": g[i : i + d],
-                "orientation": g[i + d : i + d + o],
-                "velocity": g[i + d + o : i + self._n_grad],
-            },
-        )
-
+    # --- records ------------------------------------------------------------------------------------------
     def _record(
-        self,
-        alpha: float,
-        alpha0: float,
-        alpha0_dot: float,
-        d_min: float,
-        active: bool,
-        grad: Array,
+        self, alpha: float, alpha0: float, alpha0_dot: float, d_min: float, active: bool, grad: Array,
         timings: dict[str, float],
-    ) -> CbfEvaluation:
-        """The evaluation record (``grad``: both bodies' gradients, owned by the record)."""
-        n = self._n_grad
-        return fast_record(
-            CbfEvaluation,
-            {
-                "h": alpha - alpha0,
-                "alpha": alpha,
-                "alpha0": alpha0,
-                "alpha0_dot": alpha0_dot,
-                "d_min": d_min,
-                "active": active,
-                "grad_a": self._gradient(grad, 0),
-                "grad_b": self._gradient(grad, n),
-                "timings": timings,
-            },
-        )
+    ) -> CbfEvaluation:  # fmt: skip
+        """The evaluation record; ``grad`` (both bodies' ∂α/∂(position, orientation, velocity)) is owned by
+        it and viewed, not copied. Built without ``__init__`` (:func:`runtime.barriers.barrier.fast_record`,
+        inlined: three records per obstacle and step)."""
+        pa, oa, va, pb, ob, vb = self._slices
+        ga, gb, ev = _new(BodyGradient), _new(BodyGradient), _new(CbfEvaluation)
+        ga.__dict__.update(position=grad[pa], orientation=grad[oa], velocity=grad[va])
+        gb.__dict__.update(position=grad[pb], orientation=grad[ob], velocity=grad[vb])
+        ev.__dict__.update(h=alpha - alpha0, alpha=alpha, alpha0=alpha0, alpha0_dot=alpha0_dot, d_min=d_min,
+                           active=active, grad_a=ga, grad_b=gb, timings=timings)
+        return ev
 
     def _below_floor(
         self, alpha0: float, alpha0_dot: float, d_min: float, timings: dict[str, float]

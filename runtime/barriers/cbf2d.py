@@ -173,22 +173,14 @@ class DirectionalProjectionCbf2D(ProjectionBarrier):
         with self._lock:
             t0 = time.perf_counter() if timed else 0.0
             try:
-                state: Any = (pos_a, vel_a, pos_b, vel_b)  # unpacking checks each is a 2-vector
-                (pax, pay), (vax, vay), (pbx, pby), (vbx, vby) = state
-                self._x[:] = (
-                    pax,
-                    pay,
-                    heading_a,
-                    vax,
-                    vay,
-                    heading_rate_a,
-                    pbx,
-                    pby,
-                    heading_b,
-                    vbx,
-                    vby,
-                    heading_rate_b,
-                )  # dp2d.h layout
+                pa: Any = pos_a
+                va: Any = vel_a
+                pb: Any = pos_b
+                vb: Any = vel_b
+                if len(pa) != 2 or len(va) != 2 or len(pb) != 2 or len(vb) != 2:
+                    raise ValueError("not 2-vectors")
+                self._x[:] = (pa[0], pa[1], heading_a, va[0], va[1], heading_rate_a,
+                              pb[0], pb[1], heading_b, vb[0], vb[1], heading_rate_b)  # dp2d.h layout  # fmt: skip
             except (TypeError, ValueError, IndexError):
                 raise _state_error(
                     pos_a, heading_a, vel_a, pos_b, heading_b, vel_b, heading_rate_a, heading_rate_b
