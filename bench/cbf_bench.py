@@ -11,7 +11,8 @@ repeated ``rounds`` times; one ``perf_counter_ns`` pair around each ``evaluate``
 * 3D (:class:`runtime.barriers.cbf3d.DirectionalProjectionCbf3D`): the paper's grasped block and
   cube (section VI-B),
   2 ms steps, both rotating. Its ``timings`` [s] are ``c`` (input copies + C pipeline call), ``distance``
-  (coal d_min, α0, α̇0) and ``total``; 1 − c/total is a lower bound of the Python share (``c`` includes copies).
+  (coal d_min, α0, α̇0) and ``total``; 1 − c/total is a lower bound of the Python share (``c`` includes
+  copies).
 """
 
 from __future__ import annotations

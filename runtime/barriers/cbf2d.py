@@ -179,8 +179,8 @@ class DirectionalProjectionCbf2D(ProjectionBarrier):
                 vb: Any = vel_b
                 if len(pa) != 2 or len(va) != 2 or len(pb) != 2 or len(vb) != 2:
                     raise ValueError("not 2-vectors")
-                self._x[:] = (pa[0], pa[1], heading_a, va[0], va[1], heading_rate_a,
-                              pb[0], pb[1], heading_b, vb[0], vb[1], heading_rate_b)  # dp2d.h layout  # fmt: skip
+                self._x[:] = (pa[0], pa[1], heading_a, va[0], va[1], heading_rate_a,  # dp2d.h layout
+                              pb[0], pb[1], heading_b, vb[0], vb[1], heading_rate_b)  # fmt: skip
             except (TypeError, ValueError, IndexError):
                 raise _state_error(
                     pos_a, heading_a, vel_a, pos_b, heading_b, vel_b, heading_rate_a, heading_rate_b
