@@ -70,7 +70,6 @@ def bench_cbf3d(steps: int = 300, rounds: int = 5) -> dict[str, Any]:
     from runtime.barriers.barrier import Alpha0Schedule
     from runtime.barriers.cbf3d import DirectionalProjectionCbf3D
     from runtime.geometry.polytope import ConvexPolytope
-    from runtime.solver.min_scaling import lse_offset
 
     kappa = 20.0
     block, cube = ConvexPolytope.box(0.16, 0.08, 0.06), ConvexPolytope.box(0.12, 0.12, 0.12)

@@ -14,18 +14,18 @@ from typing import Any, Literal, TypeVar
 
 from runtime.barriers.barrier import Alpha0Schedule
 from runtime.barriers.cbf2d import DEFAULT_SMOOTHING
+from runtime.barriers.trigger import TRIGGERS
 from runtime.geometry.hull import DEFAULT_REL_TOL
 from runtime.solver.min_scaling import lse_offset
 from sims.config.files import merge, read_scenario
 from sims.config.validate import ScenarioError, Vector, build, choice, number, vector
-from sims.trigger import TRIGGERS
 
 S = TypeVar("S", bound="ScenarioBase")
 
 
 @dataclass(frozen=True, kw_only=True)
 class TriggerConfig:
-    """Where the DP-CBF constraint is imposed (:mod:`sims.trigger`), JSON section ``trigger``.
+    """Where the DP-CBF constraint is imposed (:mod:`runtime.barriers.trigger`), JSON section ``trigger``.
 
     Attributes
     ----------

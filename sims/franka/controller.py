@@ -7,7 +7,7 @@ One step at the measured (q, q̇), with the terms of ``runtime.robots.franka`` (
    J_b† (body frame); here J is LOCAL_WORLD_ALIGNED at the block centre, so F = (force [N], moment [N m]) in
    W axes at the block centre.
 3. Barrier: the 3D DP-CBF h = α* − α0 between block and cube (eqs. 33–38). Where the constraint is imposed
-   is decided by :mod:`sims.trigger` (eq. 36, optionally latched; deviation, see there).
+   is decided by :mod:`runtime.barriers.trigger` (eq. 36, optionally latched; deviation, see there).
 4. CBF-QP on F (eqs. 40–41, 44): min ‖F − F_ref‖²_W over the box |F_i| ≤ F_max, subject to
 
        ∂α*/∂r·v + ∂α*/∂ω·ω + ∂α*/∂v·v̇ − α̇0 ≥ −γ (h − ε),    v̇ = [Λ⁻¹(F − μ − p)]_lin (eq. 44),
@@ -62,7 +62,7 @@ class ControlStep:
 
     ``evaluation`` is the barrier evaluation (``active`` = constraint imposed, with the gradient used);
     ``record`` the CBF-QP step (None without the CBF); ``extended`` marks steps imposed by the latch of
-    :mod:`sims.trigger` only; ``fading`` steps where a previous correction is fading out.
+    :mod:`runtime.barriers.trigger` only; ``fading`` steps where a previous correction is fading out.
     """
 
     tau: Array
@@ -120,7 +120,7 @@ class Controller:
         return terms.mass @ (-self._kp * (q - q_d) - self._kd * (dq - dq_d) + ddq_d) + terms.nle
 
     def evaluate_barrier(self, terms: FrankaTerms) -> tuple[CbfEvaluation, bool]:
-        """DP-CBF at the current block state, with the trigger of :mod:`sims.trigger` applied.
+        """DP-CBF at the current block state, with the trigger of :mod:`runtime.barriers.trigger` applied.
 
         Returns the evaluation (``active`` = imposed) and whether only the latch imposed it. The barrier is
         built with ``gradients="always"``, so the analytic gradient is there where only the latch holds.

@@ -16,7 +16,7 @@ Per-obstacle values are keyed by the obstacle's name (``cube``), as in Simulatio
   (``max_tracking_error``, ``final_tracking_error`` likewise).
 * ``qp_failures``: steps where the hard CBF-QP did not deliver (``relaxed`` or ``brake`` status).
 * ``timing_us``: percentiles of the per-step controller time [µs]: ``barrier`` (DP-CBF evaluation, incl.
-  the analytic gradient also where only the latch of ``sims.trigger`` imposes the constraint),
+  the analytic gradient also where only the latch of ``runtime.barriers.trigger`` imposes the constraint),
   ``qp`` (QP logic incl. OSQP), ``model`` (generated Franka terms), ``total`` (whole controller step);
   plant, referee and logging excluded.
 * ``max_torque_ratio``: max over steps of the commanded |τ*_i| / effort limit_i (URDF); ``saturated_steps``:

@@ -35,7 +35,7 @@ class SimResult:
     x_ref : (n + 1, 3) arc reference x_d [m]
     distance : (n + 1,) coal signed distance block–cube [m] (the referee)
     h, alpha, alpha0, d_min : (n,) barrier values at t_k (eqs. 36, 32, 37; d_min from the CBF's GJK)
-    active : (n,) constraint imposed (trigger of eq. 36, or the latch of :mod:`sims.trigger`)
+    active : (n,) constraint imposed (trigger of eq. 36, or the latch of :mod:`runtime.barriers.trigger`)
     latched : (n,) imposed by the latch only
     fading : (n,) trigger off, the previous CBF correction still fading out (:mod:`sims.franka.controller`)
     tau, tau_nominal : (n, 7) commanded τ* (eq. 45) and nominal τ (eq. 43) [N m]

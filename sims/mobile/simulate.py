@@ -38,7 +38,7 @@ BarrierFactory = Callable[[Scenario, int], "DirectionalProjectionCbf2D | Latched
 
 
 def default_barrier(sc: Scenario, j: int) -> DirectionalProjectionCbf2D | LatchedBarrier:
-    """DP-CBF between the robot and obstacle j (eq. 36 trigger, or latched: ``sims.trigger``)."""
+    """DP-CBF between the robot and obstacle j (eq. 36 trigger, or latched: ``runtime.barriers.trigger``)."""
     cbf = DirectionalProjectionCbf2D(sc.robot.shape, sc.obstacles[j].shape, sc.alpha0, sc.cbf.v_floor,
                                      smoothing=sc.cbf.smoothing, alpha0_rate=sc.cbf.alpha0_rate,
                                      gradients=sc.gradients)
