@@ -3,13 +3,18 @@ PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.stamp-install
-LIB    := build/libdpcbf.so
-GEN    := generated/manifest.json
+# Two artifacts (codegen/registry.py), each with its own sources, manifest and library:
+#   core:   codegen/*.py (not franka.py, reference.py) + codegen/csrc  ->  generated/         ->  build/libdpcbf.so
+#   franka: codegen/franka.py + runtime/robots/urdf.py (+ the generator) ->  generated/franka/  ->  build/libdpcbf_franka.so
+GEN_CORE   := generated/manifest.json
+GEN_FRANKA := generated/franka/manifest.json
 CODEGEN_SRC := $(wildcard codegen/*.py codegen/csrc/*.c codegen/csrc/*.h)
-GEN_C  := $(wildcard generated/*.c generated/*.h)
+CORE_SRC   := $(filter-out codegen/franka.py codegen/reference.py,$(CODEGEN_SRC))
+FRANKA_SRC := codegen/franka.py runtime/robots/urdf.py codegen/__init__.py codegen/config.py codegen/emit.py \
+              codegen/registry.py
 OUT    := out
 
-.PHONY: help venv generate build test test-fast sim bench lint check-generated clean
+.PHONY: help venv generate generate-core build build-core test test-fast sim bench lint check-generated clean
 .DEFAULT_GOAL := help
 
 help:  ## list targets
@@ -23,25 +28,36 @@ $(STAMP): pyproject.toml
 
 venv: $(STAMP)  ## create .venv and install the package with all extras
 
-$(GEN): $(CODEGEN_SRC) $(STAMP)
-	$(PY) -m codegen
+# Per-artifact staleness: an edit of the core's sources regenerates only the core, and the Franka model's only it.
+$(GEN_CORE): $(CORE_SRC) $(STAMP)
+	$(PY) -m codegen --artifact core
 	@touch $@
 
-generate: $(STAMP)  ## emit C sources + manifest into generated/ (python -m codegen)
+$(GEN_FRANKA): $(FRANKA_SRC) $(STAMP)
+	$(PY) -m codegen --artifact franka
+	@touch $@
+
+generate: $(STAMP)  ## emit C sources + manifests of every artifact into generated/ (python -m codegen)
 	$(PY) -m codegen
 
-$(LIB): $(GEN) $(GEN_C) $(STAMP)
+generate-core: $(STAMP)  ## emit the core artifact only (needs no robot package)
+	$(PY) -m codegen --artifact core
+
+# Always runs the builder: it checks each library against its build stamp (size, sha256, manifest hash, flags)
+# and recompiles only a missing, damaged or stale one, so a truncated library is repaired, never "up to date".
+build: $(GEN_CORE) $(GEN_FRANKA) $(STAMP)  ## compile generated/ into build/libdpcbf.so and build/libdpcbf_franka.so
 	$(PY) -m runtime.native.build
 
-build: $(LIB)  ## compile generated/ into build/libdpcbf.so (gcc -O3 -fPIC)
+build-core: $(GEN_CORE) $(STAMP)  ## compile the core library only (the Franka artifact is not needed)
+	$(PY) -m runtime.native.build --artifact core
 
-test: $(LIB)  ## run the test suite
+test: build  ## run the test suite
 	$(PY) -m pytest -q
 
-test-fast: $(LIB)  ## the suite without the slow tier (IPOPT statistics, full rebuilds): the edit loop
+test-fast: build  ## the suite without the slow tier (IPOPT statistics, full rebuilds): the edit loop
 	$(PY) -m pytest -q -m "not slow"
 
-sim: $(LIB)  ## Simulations 1 and 2 with/without the CBF (+ a stress case): figures, metrics.json under out/
+sim: build  ## Simulations 1 and 2 with/without the CBF (+ a stress case): figures, metrics.json under out/
 	$(PY) -m sims.mobile --out $(OUT)/mobile/cbf
 	$(PY) -m sims.mobile --no-cbf --out $(OUT)/mobile/nocbf
 	$(PY) -m sims.mobile --scenario sims/mobile/headon.json --out $(OUT)/mobile/headon_stress
@@ -50,7 +66,7 @@ sim: $(LIB)  ## Simulations 1 and 2 with/without the CBF (+ a stress case): figu
 	$(PY) -m sims.franka --no-cbf --out $(OUT)/franka/nocbf
 	$(PY) -m sims.summary $(OUT)
 
-bench: $(LIB)  ## benchmarks: writes out/bench/bench.json and a table
+bench: build  ## benchmarks: writes out/bench/bench.json and a table
 	$(PY) -m bench --out $(OUT)/bench
 
 lint: $(STAMP)  ## ruff check

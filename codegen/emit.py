@@ -1,19 +1,21 @@
 """Write generated C, the hand-written drivers and the manifest into an output folder (``make generate``).
 
-Output is deterministic (no timestamps), so ``make check-generated`` can regenerate into a temporary folder
-and compare byte for byte.
+One call writes one artifact (``codegen/registry.py``: the core into the generated root, the Franka model into
+its ``franka/`` subfolder), each with its own manifest, source set and library name. Output is deterministic
+(no timestamps), so ``make check-generated`` can regenerate into a temporary folder and compare byte for byte.
 """
 
 from __future__ import annotations
 
 import hashlib
+import importlib
 import json
 from pathlib import Path
 
 import casadi as cs
 
 from codegen.config import CodegenConfig
-from codegen.registry import all_functions
+from codegen.registry import ARTIFACTS, CORE, Artifact, all_functions, artifact_config
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 REPO_ROOT = PACKAGE_DIR.parent
@@ -26,21 +28,21 @@ def _sha256(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()
 
 
-# The files whose content decides the generated code, as globs relative to the repository (written into the
-# manifest, so the runtime's staleness check looks at the same set), minus the modules of the package that
-# never feed the emitted code (reference solvers for tests and benchmarks).
-SOURCE_GLOBS = ("codegen/*.py", "codegen/csrc/*.[ch]")
-NOT_EMITTED = ("codegen/reference.py",)
+# The files whose content decides an artifact's code are its ``source_globs`` (relative to the repository,
+# written into the manifest so the runtime's staleness check looks at the same set) minus ``not_emitted``.
+SOURCE_GLOBS = CORE.source_globs
+NOT_EMITTED = CORE.not_emitted
 
 
-def symbolic_sources() -> list[Path]:
-    """Every file whose content decides the generated code (Python sources and C drivers)."""
-    files = [f for g in SOURCE_GLOBS for f in sorted(REPO_ROOT.glob(g))]
-    return [f for f in files if f.is_file() and f.relative_to(REPO_ROOT).as_posix() not in NOT_EMITTED]
+def symbolic_sources(artifact: Artifact = CORE) -> list[Path]:
+    """Every file whose content decides an artifact's generated code (Python sources and C drivers)."""
+    files = sorted({f for g in artifact.source_globs for f in REPO_ROOT.glob(g)})
+    skip = set(artifact.not_emitted)
+    return [f for f in files if f.is_file() and f.relative_to(REPO_ROOT).as_posix() not in skip]
 
 
-def source_hashes() -> dict[str, str]:
-    return {f.relative_to(REPO_ROOT).as_posix(): _sha256(f.read_bytes()) for f in symbolic_sources()}
+def source_hashes(artifact: Artifact = CORE) -> dict[str, str]:
+    return {f.relative_to(REPO_ROOT).as_posix(): _sha256(f.read_bytes()) for f in symbolic_sources(artifact)}
 
 
 def _signature(f: cs.Function) -> dict:
@@ -93,10 +95,10 @@ def _meta_source(cfg: CodegenConfig, digest: str) -> str:
     )
 
 
-def generation_hash(cfg: CodegenConfig) -> str:
-    """Hash of the symbolic sources, the options and the CasADi version: decides regeneration."""
+def generation_hash(cfg: CodegenConfig, artifact: Artifact = CORE) -> str:
+    """Hash of an artifact's symbolic sources, the options and the CasADi version: decides regeneration."""
     payload = {
-        "sources": source_hashes(),
+        "sources": source_hashes(artifact),
         "config": cfg.as_dict(),
         "casadi": cs.__version__,
         "manifest_version": MANIFEST_VERSION,
@@ -104,12 +106,27 @@ def generation_hash(cfg: CodegenConfig) -> str:
     return _sha256(json.dumps(payload, sort_keys=True).encode())
 
 
-def generate(out_dir: Path, cfg: CodegenConfig | None = None) -> dict:
-    """Generate all C sources and the manifest into ``out_dir``; return the manifest."""
-    cfg = cfg or CodegenConfig()
+def _inputs(artifact: Artifact) -> dict:
+    """External inputs an artifact's modules declare (``manifest_inputs()``, e.g. the pinned URDF)."""
+    out: dict = {}
+    for name in artifact.modules:
+        hook = getattr(importlib.import_module(name), "manifest_inputs", None)
+        if hook is not None:
+            out.update(hook())
+    return out
+
+
+def generate_all(root: Path, cfg: CodegenConfig | None = None, names: list[str] | None = None) -> list[dict]:
+    """Generate the named artifacts (default: all) below ``root``, each into ``root / artifact.subdir``."""
+    return [generate(root / ARTIFACTS[n].subdir, cfg, ARTIFACTS[n]) for n in (names or list(ARTIFACTS))]
+
+
+def generate(out_dir: Path, cfg: CodegenConfig | None = None, artifact: Artifact = CORE) -> dict:
+    """Generate one artifact's C sources and manifest into ``out_dir``; return the manifest."""
+    cfg = artifact_config(cfg or CodegenConfig(), artifact)
     out_dir.mkdir(parents=True, exist_ok=True)
-    funcs = all_functions(cfg)
-    digest = generation_hash(cfg)
+    funcs = all_functions(cfg, artifact)
+    digest = generation_hash(cfg, artifact)
 
     funcs_base = f"{cfg.model}_funcs"
     cg = cs.CodeGenerator(
@@ -121,20 +138,16 @@ def generate(out_dir: Path, cfg: CodegenConfig | None = None) -> dict:
     cg.generate(str(out_dir) + "/")
 
     files: dict[str, str] = {}
-    (out_dir / f"{cfg.model}_config.h").write_text(_config_header(cfg, funcs))
     (out_dir / f"{cfg.model}_meta.c").write_text(_meta_source(cfg, digest))
-    local_headers = [h.name for h in CSRC_DIR.glob("*.h")]
-    for src in sorted(CSRC_DIR.glob("*.[ch]")):
-        text = src.read_text().replace("@MODEL@", cfg.model).replace("@MODEL_UPPER@", cfg.model.upper())
-        for h in local_headers:  # the copies carry the model prefix, so do their includes
-            text = text.replace(f'#include "{h}"', f'#include "{cfg.model}_{h}"')
-        (out_dir / f"{cfg.model}_{src.name}").write_text(text)  # acados-style model prefix
+    if artifact.drivers:
+        _write_drivers(out_dir, cfg, funcs)
     c_sources = sorted(p.name for p in out_dir.glob("*.c"))
     for p in sorted(out_dir.glob("*.[ch]")):
         files[p.name] = _sha256(p.read_bytes())
 
     manifest = {
         "manifest_version": MANIFEST_VERSION,
+        "artifact": artifact.name,
         "model": cfg.model,
         "hash": digest,
         "casadi_version": cs.__version__,
@@ -147,11 +160,23 @@ def generate(out_dir: Path, cfg: CodegenConfig | None = None) -> dict:
             "libs": ["-lm"],
             "library": f"lib{cfg.model}.so",
         },
-        "sources": source_hashes(),
-        "source_globs": list(SOURCE_GLOBS),
-        "sources_not_emitted": list(NOT_EMITTED),
+        "sources": source_hashes(artifact),
+        "source_globs": list(artifact.source_globs),
+        "sources_not_emitted": list(artifact.not_emitted),
+        "inputs": _inputs(artifact),
         "files": files,
         "functions": {f.name(): _signature(f) for f in funcs},
     }
     (out_dir / MANIFEST).write_text(json.dumps(manifest, indent=2, sort_keys=True) + "\n")
     return manifest
+
+
+def _write_drivers(out_dir: Path, cfg: CodegenConfig, funcs: list[cs.Function]) -> None:
+    """The config header and the hand-written C drivers of ``codegen/csrc``, model-prefixed (core only)."""
+    (out_dir / f"{cfg.model}_config.h").write_text(_config_header(cfg, funcs))
+    local_headers = [h.name for h in CSRC_DIR.glob("*.h")]
+    for src in sorted(CSRC_DIR.glob("*.[ch]")):
+        text = src.read_text().replace("@MODEL@", cfg.model).replace("@MODEL_UPPER@", cfg.model.upper())
+        for h in local_headers:  # the copies carry the model prefix, so do their includes
+            text = text.replace(f'#include "{h}"', f'#include "{cfg.model}_{h}"')
+        (out_dir / f"{cfg.model}_{src.name}").write_text(text)  # acados-style model prefix

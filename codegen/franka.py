@@ -1,11 +1,12 @@
 """Symbolic rigid-body terms of the 7-DOF Franka Emika Panda for Simulation 2 (paper VI-B, eqs. 43–46).
 
-Model source. The arm is read from ``panda.urdf`` of the ``example-robot-data`` package (located through
-``importlib.metadata``, never by a fixed path) and checked against :data:`URDF_SHA256`: the manifest hash
-covers this file, not the URDF, so a different URDF must fail generation instead of silently changing the
-emitted code. Joints ``panda_joint1`` … ``panda_joint7`` are actuated; every other joint is rigid: fixed
-joints as they are, the two finger joints locked at :data:`LOCKED_JOINTS` (0.04 m each, an opening of
-0.08 m = the grasped block's width). Links behind rigid joints are merged into their moving parent (as
+Model source. The arm is read from ``panda.urdf`` of the ``example-robot-data`` package, located and checked
+against its pinned sha256 by :mod:`runtime.robots.urdf` (the same helper gives the URDF to the Pinocchio plant
+of ``sims/franka``): a different URDF fails generation instead of silently changing the emitted code. These
+functions form their own artifact (``generated/franka/``, ``libdpcbf_franka.so``; ``codegen/registry.py``).
+Joints ``panda_joint1`` … ``panda_joint7`` are actuated; every other joint is rigid: fixed joints as they are,
+the two finger joints locked at :data:`LOCKED_JOINTS` (0.04 m each, an opening of 0.08 m = the grasped block's
+width). Links behind rigid joints are merged into their moving parent (as
 Pinocchio's URDF parser does). The fixed base ``panda_link0`` is the world frame W (z up, gravity
 :data:`GRAVITY` along −z, Pinocchio's default value).
 
@@ -23,14 +24,15 @@ body A in the CBF (eq. 33). Velocities are LOCAL_WORLD_ALIGNED: the twist ẋ = 
 linear velocity of E's origin and the angular velocity, both in W (linear rows first). In this frame a point
 of A at ᴱp has ∂ᵂp/∂(r, ω) = [I, −[ᵂR_E ᴱp]×], eq. 46 with B = W.
 
-Emitted functions (``cfg.name``-prefixed; q [rad], q̇ [rad/s], SI units, dense column-major I/O):
+Emitted functions (``cfg.name``-prefixed with the artifact's model ``dpcbf_franka``; q [rad], q̇ [rad/s], SI
+units, dense column-major I/O):
 
-- ``franka_dynamics(q (7), dq (7)) -> M (7, 7), nle (7), g (7)``: joint-space mass matrix M(q) [kg m²],
+- ``dynamics(q (7), dq (7)) -> M (7, 7), nle (7), g (7)``: joint-space mass matrix M(q) [kg m²],
   nle = C(q, q̇)q̇ + G(q) [N m] and G(q) [N m] of eq. 43.
-- ``franka_kinematics(q, dq) -> pos (3), rot (3, 3), jac (6, 7), jdot_dq (6)``: pose (ᵂp_E [m], ᵂR_E) of E,
+- ``kinematics(q, dq) -> pos (3), rot (3, 3), jac (6, 7), jdot_dq (6)``: pose (ᵂp_E [m], ᵂR_E) of E,
   its geometric Jacobian J (LOCAL_WORLD_ALIGNED, rows v then ω) and J̇q̇ (classical acceleration of E at
   q̈ = 0: [m/s², rad/s²]).
-- ``franka_opspace(q, dq) -> lam (6, 6), lam_inv (6, 6), mu (6), p (6), jbar (7, 6), null (7, 7)``:
+- ``opspace(q, dq) -> lam (6, 6), lam_inv (6, 6), mu (6), p (6), jbar (7, 6), null (7, 7)``:
   the operational-space terms of eq. 44 for the full 6-D task x = (position, orientation) of
   E: M_x = Λ = (J M⁻¹ Jᵀ)⁻¹, C_x = μ = J̄ᵀ(nle − G) − Λ J̇q̇, G_x = p = J̄ᵀ G, with the dynamically
   consistent inverse J̄ = M⁻¹ Jᵀ Λ, and the torque null-space projector of eq. 45, N = I − Jᵀ J̄ᵀ
@@ -44,8 +46,6 @@ Emitted functions (``cfg.name``-prefixed; q [rad], q̇ [rad/s], SI units, dense 
 
 from __future__ import annotations
 
-import hashlib
-import importlib.metadata
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -54,15 +54,13 @@ import casadi as cs
 import numpy as np
 
 from codegen.config import CodegenConfig
+from runtime.robots import urdf
 
-URDF_DISTRIBUTION = "example-robot-data"
-URDF_IN_DISTRIBUTION = "cmeel.prefix/share/example-robot-data/robots/panda_description/urdf/panda.urdf"
-#: sha256 of the URDF the emitted code was written for (example-robot-data 6.0.0).
-URDF_SHA256 = "63792d2679f22c4e41cda2c4d9d903644e628970ad0656b9eec8485113941555"
-ARM_JOINTS: tuple[str, ...] = tuple(f"panda_joint{i}" for i in range(1, 8))
-EE_FRAME = "panda_hand_tcp"
-#: Rigid joints held at a non-zero value [m]: the fingers, opened to the block width 0.08 m.
-LOCKED_JOINTS: dict[str, float] = {"panda_finger_joint1": 0.04, "panda_finger_joint2": 0.04}
+#: Re-exported from the helper both codegen and the sims use (one source of these facts).
+URDF_SHA256 = urdf.URDF_SHA256
+ARM_JOINTS = urdf.ARM_JOINTS
+EE_FRAME = urdf.EE_FRAME
+LOCKED_JOINTS = urdf.LOCKED_JOINTS
 #: Gravity [m/s²] along −z of W (Pinocchio's default model.gravity).
 GRAVITY = 9.81
 NQ = len(ARM_JOINTS)
@@ -71,18 +69,8 @@ _SNAP = 1e-14  # constant matrix entries this close to 0 or ±1 are snapped (cos
 
 
 def urdf_path() -> Path:
-    """Path of ``panda.urdf`` inside the installed ``example-robot-data`` distribution."""
-    try:
-        dist = importlib.metadata.distribution(URDF_DISTRIBUTION)
-    except importlib.metadata.PackageNotFoundError as exc:
-        raise RuntimeError(
-            "codegen.franka needs the Panda URDF from 'example-robot-data' (pip install example-robot-data, "
-            "or pip install -e '.[sims]')"
-        ) from exc
-    path = Path(str(dist.locate_file(URDF_IN_DISTRIBUTION)))
-    if not path.is_file():
-        raise RuntimeError(f"{URDF_DISTRIBUTION} is installed but has no {URDF_IN_DISTRIBUTION}")
-    return path
+    """``panda.urdf`` inside the installed ``example-robot-data`` (:func:`runtime.robots.urdf.urdf_path`)."""
+    return urdf.urdf_path()
 
 
 @dataclass(frozen=True)
@@ -180,15 +168,14 @@ def parse_urdf(path: Path | None = None, check_hash: bool = True) -> ArmModel:
 
     Raises
     ------
+    RobotDescriptionError
+        If the URDF is not installed, or its sha256 differs from :data:`URDF_SHA256` (``check_hash``).
     RuntimeError
-        If the URDF's sha256 differs from :data:`URDF_SHA256` (``check_hash``), or its structure is not a
-        chain through the arm joints with revolute arm joints and fixed/locked other joints.
+        If its structure is not a chain through the arm joints with revolute arm joints and fixed/locked
+        other joints.
     """
     path = path or urdf_path()
-    data = path.read_bytes()
-    if check_hash and hashlib.sha256(data).hexdigest() != URDF_SHA256:
-        raise RuntimeError(f"{path} differs from the URDF codegen/franka.py was written for (sha256 "
-                           f"{URDF_SHA256[:12]}…); review the model, then update URDF_SHA256")
+    data = urdf.check_urdf(path) if check_hash else path.read_bytes()
     root = ET.fromstring(data)
     links = {el.get("name"): el for el in root.findall("link")}
     joints = {el.get("name"): el for el in root.findall("joint")}
@@ -386,17 +373,23 @@ def opspace(mass: cs.SX, nle: cs.SX, grav: cs.SX, jac: cs.SX, jdq: cs.SX) -> dic
     }
 
 
+def manifest_inputs() -> dict[str, dict[str, str]]:
+    """The pinned URDF this artifact is written for, recorded in its manifest (``codegen/emit.py``)."""
+    return {"urdf": {"distribution": urdf.URDF_DISTRIBUTION, "version": urdf.URDF_VERSION,
+                     "path": urdf.URDF_IN_DISTRIBUTION, "sha256": urdf.URDF_SHA256}}
+
+
 def functions(cfg: CodegenConfig) -> list[cs.Function]:
-    """``franka_dynamics``, ``franka_kinematics`` and ``franka_opspace`` (module docstring)."""
+    """``<model>_dynamics``, ``<model>_kinematics`` and ``<model>_opspace`` (module docstring)."""
     model = parse_urdf()
     q, dq = cs.SX.sym("q", NQ), cs.SX.sym("dq", NQ)
     zero = cs.SX.zeros(NQ)
     mass, nle, grav = crba(model, q), rnea(model, q, dq, zero, GRAVITY), rnea(model, q, zero, zero, GRAVITY)
-    dyn = cs.Function(cfg.name("franka_dynamics"), [q, dq], [mass, nle, grav], ["q", "dq"], ["M", "nle", "g"])
+    dyn = cs.Function(cfg.name("dynamics"), [q, dq], [mass, nle, grav], ["q", "dq"], ["M", "nle", "g"])
     pe, re, jac, jdq = ee_kinematics(model, q, dq)
-    kin = cs.Function(cfg.name("franka_kinematics"), [q, dq], [pe, re, jac, jdq], ["q", "dq"],
+    kin = cs.Function(cfg.name("kinematics"), [q, dq], [pe, re, jac, jdq], ["q", "dq"],
                       ["pos", "rot", "jac", "jdot_dq"])
     ops = opspace(mass, nle, grav, jac, jdq)
     names = ["lam", "lam_inv", "mu", "p", "jbar", "null"]
-    osp = cs.Function(cfg.name("franka_opspace"), [q, dq], [ops[k] for k in names], ["q", "dq"], names)
+    osp = cs.Function(cfg.name("opspace"), [q, dq], [ops[k] for k in names], ["q", "dq"], names)
     return [dyn, kin, osp]

@@ -305,60 +305,6 @@ int dpcbf_proj3d_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *
 #define dpcbf_proj3d_SZ_RES 2
 #define dpcbf_proj3d_SZ_IW 0
 #define dpcbf_proj3d_SZ_W 0
-int dpcbf_franka_dynamics(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int dpcbf_franka_dynamics_checkout(void);
-void dpcbf_franka_dynamics_release(int mem);
-void dpcbf_franka_dynamics_incref(void);
-void dpcbf_franka_dynamics_decref(void);
-casadi_int dpcbf_franka_dynamics_n_in(void);
-casadi_int dpcbf_franka_dynamics_n_out(void);
-casadi_real dpcbf_franka_dynamics_default_in(casadi_int i);
-const char* dpcbf_franka_dynamics_name_in(casadi_int i);
-const char* dpcbf_franka_dynamics_name_out(casadi_int i);
-const casadi_int* dpcbf_franka_dynamics_sparsity_in(casadi_int i);
-const casadi_int* dpcbf_franka_dynamics_sparsity_out(casadi_int i);
-int dpcbf_franka_dynamics_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int dpcbf_franka_dynamics_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define dpcbf_franka_dynamics_SZ_ARG 2
-#define dpcbf_franka_dynamics_SZ_RES 3
-#define dpcbf_franka_dynamics_SZ_IW 0
-#define dpcbf_franka_dynamics_SZ_W 0
-int dpcbf_franka_kinematics(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int dpcbf_franka_kinematics_checkout(void);
-void dpcbf_franka_kinematics_release(int mem);
-void dpcbf_franka_kinematics_incref(void);
-void dpcbf_franka_kinematics_decref(void);
-casadi_int dpcbf_franka_kinematics_n_in(void);
-casadi_int dpcbf_franka_kinematics_n_out(void);
-casadi_real dpcbf_franka_kinematics_default_in(casadi_int i);
-const char* dpcbf_franka_kinematics_name_in(casadi_int i);
-const char* dpcbf_franka_kinematics_name_out(casadi_int i);
-const casadi_int* dpcbf_franka_kinematics_sparsity_in(casadi_int i);
-const casadi_int* dpcbf_franka_kinematics_sparsity_out(casadi_int i);
-int dpcbf_franka_kinematics_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int dpcbf_franka_kinematics_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define dpcbf_franka_kinematics_SZ_ARG 2
-#define dpcbf_franka_kinematics_SZ_RES 4
-#define dpcbf_franka_kinematics_SZ_IW 0
-#define dpcbf_franka_kinematics_SZ_W 0
-int dpcbf_franka_opspace(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int dpcbf_franka_opspace_checkout(void);
-void dpcbf_franka_opspace_release(int mem);
-void dpcbf_franka_opspace_incref(void);
-void dpcbf_franka_opspace_decref(void);
-casadi_int dpcbf_franka_opspace_n_in(void);
-casadi_int dpcbf_franka_opspace_n_out(void);
-casadi_real dpcbf_franka_opspace_default_in(casadi_int i);
-const char* dpcbf_franka_opspace_name_in(casadi_int i);
-const char* dpcbf_franka_opspace_name_out(casadi_int i);
-const casadi_int* dpcbf_franka_opspace_sparsity_in(casadi_int i);
-const casadi_int* dpcbf_franka_opspace_sparsity_out(casadi_int i);
-int dpcbf_franka_opspace_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int dpcbf_franka_opspace_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define dpcbf_franka_opspace_SZ_ARG 2
-#define dpcbf_franka_opspace_SZ_RES 6
-#define dpcbf_franka_opspace_SZ_IW 0
-#define dpcbf_franka_opspace_SZ_W 0
 void dpcbf_funcs_casadi_version(int* major, int* minor, int* patch);
 int dpcbf_funcs_casadi_int_size(void);
 int dpcbf_funcs_casadi_real_size(void);

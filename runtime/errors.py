@@ -85,3 +85,13 @@ class QpInfeasibleError(SolverError):
 
 class InvalidParameterError(DpcbfError, ValueError):
     """A numeric parameter is out of its valid range (e.g. κ ≤ 0)."""
+
+
+# --- artifacts: damaged files and robot descriptions (issue 8 item 5, issue 10 item 2) ---------------------
+class CorruptArtifactError(GeneratedCodeStale):
+    """A generated or built file is damaged: a manifest that is not valid JSON, or a library whose size or
+    sha256 differs from the stamp written when it was built (truncated, overwritten, empty)."""
+
+
+class RobotDescriptionError(DpcbfError):
+    """The robot description (URDF) is not installed, or differs from the pinned one the model is built on."""

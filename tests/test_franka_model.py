@@ -11,7 +11,8 @@ import pytest
 
 from codegen import franka as cf
 from codegen.config import CodegenConfig
-from runtime.errors import GeneratedCodeStale
+from codegen.registry import FRANKA, artifact_config
+from runtime.errors import GeneratedCodeStale, RobotDescriptionError
 from runtime.robots.franka import FrankaModel
 from sims.franka import world
 
@@ -21,7 +22,7 @@ N_SAMPLES = 6
 
 @pytest.fixture(scope="module")
 def funcs() -> dict[str, cs.Function]:
-    return {f.name(): f for f in cf.functions(CodegenConfig())}
+    return {f.name(): f for f in cf.functions(artifact_config(CodegenConfig(), FRANKA))}
 
 
 @pytest.fixture(scope="module")
@@ -56,7 +57,7 @@ def test_parse_rejects_a_different_urdf(tmp_path) -> None:
     text = cf.urdf_path().read_text().replace('value="0.73"', 'value="0.74"')  # hand mass
     other = tmp_path / "panda.urdf"
     other.write_text(text)
-    with pytest.raises(RuntimeError, match="URDF_SHA256"):
+    with pytest.raises(RobotDescriptionError, match="URDF_SHA256"):
         cf.parse_urdf(other)
     model = cf.parse_urdf(other, check_hash=False)
     shipped = sum(b.mass for b in cf.parse_urdf().bodies)
@@ -165,5 +166,12 @@ def test_missing_functions_raise_stale(lib) -> None:
         path = lib.path
         manifest = {"functions": {k: v for k, v in lib.manifest["functions"].items() if "franka" not in k}}
 
-    with pytest.raises(GeneratedCodeStale, match="codegen.franka"):
+    with pytest.raises(GeneratedCodeStale, match="lacks the Franka model"):
         FrankaModel(Stripped())  # type: ignore[arg-type]
+
+
+def test_core_library_is_not_the_franka_model(lib) -> None:
+    """The Franka terms are their own artifact: the core library has none of them (issue 8 item 5)."""
+    assert not [n for n in lib.manifest["functions"] if "franka" in n]
+    with pytest.raises(GeneratedCodeStale, match="lacks the Franka model"):
+        FrankaModel(lib)

@@ -1,5 +1,5 @@
-"""Parity of every generated function, called through the runtime (ctypes), with the CasADi function it
-came from and with ``casadi.external`` on the same library (1e-12 relative)."""
+"""Parity of every generated function of every artifact, called through the runtime (ctypes), with the CasADi
+function it came from and with ``casadi.external`` on the same library (1e-12 relative)."""
 
 from __future__ import annotations
 
@@ -9,10 +9,14 @@ import pytest
 from shapes import random_convex_polygon
 
 from codegen.config import CodegenConfig
-from codegen.registry import all_functions
+from codegen.registry import ARTIFACTS, all_functions, artifact_config
+from runtime.native.library import load_library
 
 CFG = CodegenConfig()
-FUNCS = {f.name(): f for f in all_functions(CFG)}
+BY_ARTIFACT = {a: {f.name(): f for f in all_functions(artifact_config(CFG, spec), spec)}
+               for a, spec in ARTIFACTS.items()}
+FUNCS = {name: f for funcs in BY_ARTIFACT.values() for name, f in funcs.items()}
+ARTIFACT_OF = {name: a for a, funcs in BY_ARTIFACT.items() for name in funcs}
 
 
 def _inputs(f: cs.Function, rng: np.random.Generator) -> list[np.ndarray]:
@@ -47,8 +51,9 @@ def _reshape(f: cs.Function, i: int, v: np.ndarray) -> np.ndarray:
 
 
 @pytest.mark.parametrize("name", sorted(FUNCS))
-def test_generated_matches_casadi(lib, name: str) -> None:
+def test_generated_matches_casadi(name: str) -> None:
     f = FUNCS[name]
+    lib = load_library(ARTIFACT_OF[name])
     gen = lib.function(name)
     ext = cs.external(name, str(lib.path))
     rng = np.random.default_rng(abs(hash(name)) % 2**32)
@@ -70,9 +75,12 @@ def test_generated_matches_casadi(lib, name: str) -> None:
     assert n_finite > 0, f"{name}: no finite outputs, parity check would be vacuous"
 
 
-def test_every_function_in_manifest(lib) -> None:
-    assert set(lib.manifest["functions"]) == set(FUNCS)
-    for name, f in FUNCS.items():
+@pytest.mark.parametrize("artifact", sorted(ARTIFACTS))
+def test_every_function_in_manifest(artifact: str) -> None:
+    lib = load_library(artifact)
+    assert lib.manifest["artifact"] == artifact and lib.model == ARTIFACTS[artifact].model
+    assert set(lib.manifest["functions"]) == set(BY_ARTIFACT[artifact])
+    for name, f in BY_ARTIFACT[artifact].items():
         sig = lib.manifest["functions"][name]
         assert [i["name"] for i in sig["inputs"]] == [f.name_in(i) for i in range(f.n_in())]
 

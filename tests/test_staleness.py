@@ -8,13 +8,13 @@ from pathlib import Path
 
 import pytest
 
-# each test compiles the whole library (~5 s)
-pytestmark = pytest.mark.slow
-
 from runtime.errors import BuildError, GeneratedCodeMissing, GeneratedCodeStale
 from runtime.native.build import build
 from runtime.native.library import Library
 from runtime.native.paths import REPO_ROOT
+
+# each test compiles the whole library (~5 s)
+pytestmark = pytest.mark.slow
 
 
 @pytest.fixture
@@ -101,10 +101,12 @@ def test_compiler_error_raises_with_output(workspace) -> None:
 
 
 def test_committed_generated_code_matches_codegen(tmp_path: Path) -> None:
-    """What `make check-generated` checks: regenerating gives byte-identical files."""
-    from codegen.emit import generate
+    """What `make check-generated` checks: regenerating every artifact gives byte-identical files."""
+    from codegen.emit import generate_all
 
-    generate(tmp_path)
-    for p in sorted((REPO_ROOT / "generated").iterdir()):
-        assert (tmp_path / p.name).read_bytes() == p.read_bytes(), f"{p.name} is stale: run make generate"
-    assert {p.name for p in tmp_path.iterdir()} == {p.name for p in (REPO_ROOT / "generated").iterdir()}
+    generate_all(tmp_path)
+    committed = REPO_ROOT / "generated"
+    rel = sorted(p.relative_to(committed) for p in committed.rglob("*") if p.is_file())
+    for r in rel:
+        assert (tmp_path / r).read_bytes() == (committed / r).read_bytes(), f"{r} is stale: run make generate"
+    assert sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*") if p.is_file()) == rel

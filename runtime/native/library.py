@@ -1,24 +1,30 @@
 """Load the compiled library through ctypes, after checking it against the manifest (acados-style load step).
 
-``load_library()`` verifies, in order: the manifest exists; the symbolic sources (in a source checkout) and
-the generated files still hash as recorded; the library exists and was built from this manifest (hash
-compiled in); ``casadi_int``/``casadi_real`` sizes match; each function's signature and work sizes match.
-Any mismatch raises :class:`GeneratedCodeMissing` or :class:`GeneratedCodeStale` naming the fixing command.
+``load_library(artifact)`` verifies, in order: the manifest exists and parses; the symbolic sources (in a
+source checkout) and the generated files still hash as recorded; the library exists and matches its build
+stamp (size and sha256, checked before ``dlopen``: :mod:`runtime.native.stamp`) and was built from this
+manifest (hash compiled in); ``casadi_int``/``casadi_real`` sizes match; each function's signature and work
+sizes match. Any mismatch raises :class:`GeneratedCodeMissing` or :class:`GeneratedCodeStale` naming the
+fixing command. In an installed wheel (no checkout) a missing or failing library is first compiled from the
+shipped generated code, with a message on stderr (:func:`auto_build`).
 """
 
 from __future__ import annotations
 
 import ctypes as C
+import os
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from runtime.errors import GeneratedCodeMissing, GeneratedCodeStale
+from runtime.errors import GeneratedCodeStale
+from runtime.native.artifacts import artifact_dir
 from runtime.native.manifest import check_generated_files, check_sources, read_manifest
-from runtime.native.paths import build_dir, generated_dir
+from runtime.native.paths import build_dir, generated_dir, is_checkout
 from runtime.native.signatures import CASADI_INT_TYPES, CASADI_REAL_TYPES, DRIVERS
+from runtime.native.stamp import FIX, verify_library
 
 
 class GeneratedFunction:
@@ -125,9 +131,8 @@ class Library:
         check_generated_files(self.manifest, self.gen_dir)
         self.model: str = self.manifest["model"]
         self.path = lib_path or build_dir() / self.manifest["build"]["library"]
-        if not self.path.is_file():
-            raise GeneratedCodeMissing("compiled library not found; run `make build`", path=str(self.path))
-        self.cdll = C.CDLL(str(self.path))
+        verify_library(self.path, self.manifest)  # before dlopen: a damaged .so can kill the process
+        self.cdll = _open(self.path)
         self._bind_drivers()
         built_from = self.driver("manifest_hash")().decode()
         if built_from != self.manifest["hash"]:
@@ -183,11 +188,31 @@ class Library:
         return int(self.manifest["config"]["k_max"])
 
 
-@lru_cache(maxsize=4)
+def _open(path: Path) -> C.CDLL:
+    try:
+        return C.CDLL(str(path))
+    except OSError as exc:  # e.g. another architecture, or a missing libm: still a typed error
+        raise GeneratedCodeStale(f"the dynamic loader rejected the library ({exc}); {FIX}",
+                                 path=str(path)) from None
+
+
+def auto_build() -> bool:
+    """Whether a missing or failing library is compiled on first use: in an installed wheel, not in a checkout
+    (there ``make build`` is the step; env ``DPCBF_AUTO_BUILD=1``/``0`` overrides)."""
+    env = os.environ.get("DPCBF_AUTO_BUILD")
+    return env == "1" if env in ("0", "1") else not is_checkout()
+
+
+@lru_cache(maxsize=8)
 def _load(gen_dir: str, build: str) -> Library:
+    if auto_build():
+        from runtime.native.build import build_if_needed
+
+        build_if_needed(Path(gen_dir), Path(build), announce=True)
     return Library(Path(gen_dir))  # the library path follows from build_dir() (= ``build``) and the manifest
 
 
-def load_library() -> Library:
-    """The checked library for the configured folders (loaded and checked once per process)."""
-    return _load(str(generated_dir()), str(build_dir()))
+def load_library(artifact: str = "core") -> Library:
+    """The checked library of one artifact (``core`` or ``franka``) for the configured folders, loaded and
+    checked once per process."""
+    return _load(str(artifact_dir(artifact, generated_dir())), str(build_dir()))

@@ -12,7 +12,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from runtime.errors import GeneratedCodeMissing, GeneratedCodeStale
+from runtime.errors import CorruptArtifactError, GeneratedCodeMissing, GeneratedCodeStale
 from runtime.native.paths import source_root
 
 MANIFEST = "manifest.json"
@@ -24,20 +24,42 @@ def sha256_file(path: Path) -> str:
 
 
 def read_manifest(gen_dir: Path) -> dict[str, Any]:
-    """Load the manifest, raising :class:`GeneratedCodeMissing` if there is none."""
+    """Load the manifest.
+
+    Raises
+    ------
+    GeneratedCodeMissing
+        If there is none.
+    CorruptArtifactError
+        If it is not a JSON object (truncated or damaged file).
+    GeneratedCodeStale
+        If its format version differs from this runtime's.
+    """
     path = gen_dir / MANIFEST
     if not path.is_file():
         raise GeneratedCodeMissing(
             "no generated code: manifest.json not found; run `make generate` (then `make build`)",
             path=str(path),
         )
-    man = json.loads(path.read_text())
+    man = _parse(path)
     if man.get("manifest_version") != SUPPORTED_VERSION:
         raise GeneratedCodeStale(
             "manifest format differs from this runtime's; run `make generate && make build`",
             found=man.get("manifest_version"),
             expected=SUPPORTED_VERSION,
         )
+    return man
+
+
+def _parse(path: Path) -> dict[str, Any]:
+    """The manifest's JSON object, or a typed error for a damaged file (never a raw JSONDecodeError)."""
+    fix = "run `make generate` (or restore generated/ from version control), then `make build`"
+    try:
+        man = json.loads(path.read_bytes().decode("utf-8"))
+    except (ValueError, UnicodeDecodeError) as exc:  # JSONDecodeError is a ValueError
+        raise CorruptArtifactError(f"manifest.json is damaged ({exc}); {fix}", path=str(path)) from None
+    if not isinstance(man, dict):
+        raise CorruptArtifactError(f"manifest.json holds no JSON object; {fix}", path=str(path))
     return man
 
 
@@ -57,7 +79,7 @@ def check_generated_files(man: dict[str, Any], gen_dir: Path) -> None:
 def check_sources(man: dict[str, Any], root: Path | None = None) -> None:
     """The symbolic sources, where present (a source checkout), still hash as at generation time."""
     root = root or source_root()
-    if not (root / "codegen").is_dir():
+    if root is None or not (root / "codegen").is_dir():
         return  # an install without the generator: nothing to compare against
     listed = set(man["sources"])
     on_disk = {p.relative_to(root).as_posix() for g in man["source_globs"] for p in root.glob(g)}

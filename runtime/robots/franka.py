@@ -1,8 +1,9 @@
 """Franka Panda dynamics, end-effector kinematics and operational-space terms from the compiled library.
 
 Thin wrapper over the three functions emitted by ``codegen/franka.py`` (its docstring defines the model,
-the frames and every output): no CasADi, only ctypes calls on preallocated buffers (one call per function,
-inputs copied in, outputs read back as column-major views).
+the frames and every output) into their own artifact (``generated/franka/`` → ``build/libdpcbf_franka.so``,
+loaded with ``load_library("franka")``): no CasADi, only ctypes calls on preallocated buffers (one call per
+function, inputs copied in, outputs read back as column-major views).
 
 Frames and units: W = the robot base ``panda_link0`` (z up); E = ``panda_hand_tcp``, the centroid and axes
 of the grasped block; q [rad], q̇ [rad/s]; twists and Jacobians LOCAL_WORLD_ALIGNED, linear rows first.
@@ -21,7 +22,7 @@ from runtime.native.library import GeneratedFunction, Library, load_library
 Array = NDArray[np.float64]
 NQ = 7
 NX = 6
-FUNCTIONS = ("franka_dynamics", "franka_kinematics", "franka_opspace")
+FUNCTIONS = ("dynamics", "kinematics", "opspace")  # names without the artifact's model prefix
 
 
 @dataclass(frozen=True)
@@ -74,12 +75,12 @@ class FrankaModel:
     Parameters
     ----------
     library : Library, optional
-        Defaults to :func:`runtime.native.library.load_library`.
+        The Franka artifact; defaults to ``load_library("franka")``.
 
     Raises
     ------
     GeneratedCodeStale
-        If the library lacks the Franka functions (``codegen.franka`` not registered).
+        If the library lacks the Franka functions (not the Franka artifact, or generated from other code).
 
     Notes
     -----
@@ -87,12 +88,12 @@ class FrankaModel:
     """
 
     def __init__(self, library: Library | None = None) -> None:
-        lib = library or load_library()
+        lib = library or load_library("franka")
         missing = [n for n in FUNCTIONS if f"{lib.model}_{n}" not in lib.manifest["functions"]]
         if missing:
             raise GeneratedCodeStale(
-                "the generated code lacks the Franka model: add 'codegen.franka' to codegen/registry.py, "
-                "then run `make generate && make build`", missing=missing, library=str(lib.path))
+                "the library lacks the Franka model: pass the 'franka' artifact (load_library('franka')); "
+                "if that is it, run `make generate && make build`", missing=missing, library=str(lib.path))
         self._dyn, self._kin, self._osp = (lib.function(f"{lib.model}_{n}") for n in FUNCTIONS)
         self._dyn_out = _views(self._dyn)
         self._kin_out = _views(self._kin)

@@ -1,10 +1,11 @@
 """The simulated world of Simulation 2: Pinocchio forward dynamics of the Panda and a coal referee.
 
-Plant. ``pinocchio.aba`` on the arm model built from the same ``panda.urdf`` as ``codegen/franka.py`` (read
-by Pinocchio's own parser, fingers locked at :data:`LOCKED_JOINTS`), integrated with classical RK4 over each
-control step with the torque held (zero-order hold, 1 kHz as on the real robot's torque interface). Commanded
-torques are saturated at the URDF effort limits (87 N m for joints 1–4, 12 N m for 5–7), as the robot
-would; the steps where that happens are counted. No joint friction.
+Plant. ``pinocchio.aba`` on the arm model built from the same ``panda.urdf`` as ``codegen/franka.py`` (given
+to both, with its pinned sha256 checked, by :mod:`runtime.robots.urdf`; read by Pinocchio's own parser,
+fingers locked at :data:`LOCKED_JOINTS`), integrated with classical RK4 over each control step with the
+torque held (zero-order hold, 1 kHz as on the real robot's torque interface). Commanded torques are
+saturated at the URDF effort limits (87 N m for joints 1–4, 12 N m for 5–7), as the robot would; the steps
+where that happens are counted. No joint friction.
 
 Referee. The block (a box rigidly attached to ``panda_hand_tcp``, its pose from Pinocchio's forward
 kinematics, not from the generated code) and the cube are ``coal.Box`` objects; the signed distance from
@@ -13,23 +14,20 @@ kinematics, not from the generated code) and the cube are ``coal.Box`` objects; 
 
 from __future__ import annotations
 
-import importlib.metadata
 from pathlib import Path
 
 import numpy as np
 
 from runtime.barriers.barrier import Array
 from runtime.geometry.distance3d import import_coal
+from runtime.robots.urdf import ARM_JOINTS, EE_FRAME, LOCKED_JOINTS, pinned_urdf
 
-URDF_IN_DISTRIBUTION = "cmeel.prefix/share/example-robot-data/robots/panda_description/urdf/panda.urdf"
-EE_FRAME = "panda_hand_tcp"
-LOCKED_JOINTS: dict[str, float] = {"panda_finger_joint1": 0.04, "panda_finger_joint2": 0.04}
-ARM_JOINTS = tuple(f"panda_joint{i}" for i in range(1, 8))
+__all__ = ["ARM_JOINTS", "EE_FRAME", "LOCKED_JOINTS", "PandaPlant", "Referee", "build_model", "urdf_path"]
 
 
 def urdf_path() -> Path:
-    """``panda.urdf`` of the installed ``example-robot-data`` distribution."""
-    return Path(str(importlib.metadata.distribution("example-robot-data").locate_file(URDF_IN_DISTRIBUTION)))
+    """``panda.urdf`` of the installed ``example-robot-data``, checked against the pinned sha256."""
+    return pinned_urdf()
 
 
 def build_model() -> object:
