@@ -1,6 +1,6 @@
-"""A damaged library or manifest never kills the process (issue 10 item 2): the library is checked against its
-build stamp (size, sha256) before ``dlopen`` and every damage raises a typed error naming the fix; the builder,
-which ``make build`` always runs, repairs it. Every case works on copies in a temporary folder."""
+"""A damaged library or manifest never kills the process (issue 10 item 2): the library is checked against
+its build stamp (size, sha256) before ``dlopen`` and every damage raises a typed error naming the fix; the
+builder, which ``make build`` always runs, repairs it. Every case works on copies in a temporary folder."""
 
 from __future__ import annotations
 
