@@ -1,6 +1,6 @@
-"""The generated artifacts (issue 8 item 5): the core and the Franka model each have their own folder, manifest,
-sources and library; the core regenerates without any robot package; the URDF pin and the dependency's
-version agree; the installed-wheel layout of the paths."""
+"""The generated artifacts (issue 8 item 5): the core and the Franka model each have their own folder,
+manifest, sources and library; the core regenerates without any robot package; the URDF pin and the
+dependency's version agree; the installed-wheel layout of the paths."""
 
 from __future__ import annotations
 
@@ -10,10 +10,10 @@ import shutil
 import subprocess
 import sys
 import textwrap
-import tomllib
 from pathlib import Path
 
 import pytest
+import tomllib
 
 from codegen.registry import ARTIFACTS as CODEGEN_ARTIFACTS
 from runtime.errors import GeneratedCodeStale, InvalidParameterError

@@ -42,7 +42,8 @@ SCRIPT = textwrap.dedent(
     r = min_scaling(sq, sq + [3.0, 0.4], kappa=20.0)
     rect = np.array([[-1.5, -1.0], [1.5, -1.0], [1.5, 1.0], [-1.5, 1.0]])
     cbf = DirectionalProjectionCbf(rect, rect, tau=0.3, delta=0.05)
-    ev = cbf.evaluate(np.zeros(2), 0.0, np.array([1.0, 0.0]), np.array([10.0, 2.5]), 0.0, np.array([-0.5, 0.0]))
+    ev = cbf.evaluate(np.zeros(2), 0.0, np.array([1.0, 0.0]),
+                      np.array([10.0, 2.5]), 0.0, np.array([-0.5, 0.0]))
     q0 = np.radians([0, -45, 0, -135, 0, 90, 45])
     terms = FrankaModel().evaluate(q0, np.zeros(7))
     print(json.dumps({
@@ -81,7 +82,8 @@ def _build_wheel(tmp: Path) -> Path:
         shutil.copy2(REPO_ROOT / f, src / f)
     # Offline when this interpreter has the build backend; else an isolated build as `make venv` does.
     isolation = ["--no-build-isolation"] if _can_build_without_isolation() else []
-    _sh([sys.executable, "-m", "pip", "wheel", "--no-deps", *isolation, "-q", "-w", str(tmp / "dist"), str(src)])
+    _sh([sys.executable, "-m", "pip", "wheel", "--no-deps", *isolation, "-q", "-w", str(tmp / "dist"),
+         str(src)])
     (wheel,) = (tmp / "dist").glob("dpcbf-*.whl")
     return wheel
 
@@ -93,7 +95,8 @@ def _fresh_venv(tmp: Path) -> Path:
     base = Path(sys.base_prefix) / "bin" / f"python{sys.version_info.major}.{sys.version_info.minor}"
     _sh([str(base), "-m", "venv", "--without-pip", str(venv)])
     py = venv / "bin" / "python"
-    site = Path(_sh([str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"]).stdout.strip())
+    purelib = "import sysconfig; print(sysconfig.get_paths()['purelib'])"
+    site = Path(_sh([str(py), "-c", purelib]).stdout.strip())
     third = tmp / "third_party"
     third.mkdir()
     for name in THIRD_PARTY:
@@ -117,7 +120,8 @@ def test_wheel_installs_a_working_runtime(tmp_path: Path) -> None:
     t0 = time.perf_counter()
     wheel = _build_wheel(tmp_path)
     py = _fresh_venv(tmp_path)
-    _sh([sys.executable, "-m", "pip", "--python", str(py), "install", "--no-deps", "--no-index", "-q", str(wheel)])
+    _sh([sys.executable, "-m", "pip", "--python", str(py), "install", "--no-deps", "--no-index", "-q",
+         str(wheel)])
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
     got, err = _run(py, elsewhere)
