@@ -156,3 +156,22 @@ def test_writable_probe(tmp_path: Path) -> None:
     blocker.write_text("x")
     assert not paths._writable(blocker / "sub")  # a file is in the way: cannot create the folder
 
+
+
+@pytest.mark.parametrize("cc", ["false", "no-such-compiler-dpcbf"])
+def test_first_use_build_compiler_failure_raises_build_error(monkeypatch: pytest.MonkeyPatch, tmp_path: Path,
+                                                              cc: str) -> None:
+    """The installed runtime's first-use build: a failing or missing compiler is a BuildError, and nothing
+    half-built is left to load."""
+    from runtime.errors import BuildError
+    from runtime.native.library import load_library
+
+    gen = tmp_path / "generated"
+    shutil.copytree(REPO_ROOT / "generated", gen)
+    monkeypatch.setenv("DPCBF_GENERATED_DIR", str(gen))
+    monkeypatch.setenv("DPCBF_BUILD_DIR", str(tmp_path / "out"))
+    monkeypatch.setenv("DPCBF_AUTO_BUILD", "1")
+    monkeypatch.setenv("CC", cc)
+    with pytest.raises(BuildError, match="compil"):
+        load_library()
+    assert not [p.name for p in (tmp_path / "out").iterdir() if p.name.startswith("libdpcbf")]

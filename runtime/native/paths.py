@@ -15,6 +15,7 @@ from __future__ import annotations
 import hashlib
 import os
 import tempfile
+from functools import lru_cache
 from pathlib import Path
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
@@ -64,9 +65,10 @@ def source_root() -> Path | None:
     return REPO_ROOT if is_checkout() else None
 
 
+@lru_cache(maxsize=8)
 def _writable(folder: Path) -> bool:
     """Whether ``folder`` exists or can be created, and a file can be written in it (root ignores modes, so
-    this tries instead of asking ``os.access``)."""
+    this tries instead of asking ``os.access``; asked once per process)."""
     try:
         folder.mkdir(parents=True, exist_ok=True)
         with tempfile.NamedTemporaryFile(dir=folder, prefix=".probe"):
