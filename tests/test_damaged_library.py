@@ -18,7 +18,7 @@ from runtime.errors import CorruptArtifactError, GeneratedCodeMissing, Generated
 from runtime.native.build import build_if_needed
 from runtime.native.library import Library
 from runtime.native.paths import REPO_ROOT, build_dir
-from runtime.native.stamp import needs_build, stamp_path, verify_library
+from runtime.native.stamp import needs_build, stamp_path, verify_library, write_stamp
 
 LIB = "libdpcbf.so"
 
@@ -55,6 +55,16 @@ def test_damaged_library_raises_typed_error(ws, damage: str) -> None:
         "flipped byte": data[:1000] + bytes([data[1000] ^ 0xFF]) + data[1001:],
     }[damage])
     with pytest.raises(CorruptArtifactError, match="make build"):
+        _load(ws)
+
+
+def test_loader_rejection_is_typed_even_with_a_matching_stamp(ws) -> None:
+    """A text file stamped as if it were the build (e.g. a stamp written by hand): dlopen's OSError becomes a
+    typed error naming the fix."""
+    ws["lib"].write_bytes(b"not an ELF file\n")
+    man = json.loads((ws["gen"] / "manifest.json").read_text())
+    write_stamp(ws["lib"], man, "gcc", man["build"]["cflags"])
+    with pytest.raises(GeneratedCodeStale, match="dynamic loader rejected.*make build"):
         _load(ws)
 
 
