@@ -175,3 +175,20 @@ def test_first_use_build_compiler_failure_raises_build_error(monkeypatch: pytest
     with pytest.raises(BuildError, match="compil"):
         load_library()
     assert not [p.name for p in (tmp_path / "out").iterdir() if p.name.startswith("libdpcbf")]
+
+
+def test_builder_needs_only_the_core(tmp_path: Path, lib, capsys: pytest.CaptureFixture[str]) -> None:
+    """`python -m runtime.native.build` on a generated root without the Franka artifact builds (here: finds
+    up to date) the core and does not ask for the Franka model."""
+    from runtime.native.build import main
+    from runtime.native.paths import build_dir
+
+    gen = tmp_path / "generated"
+    shutil.copytree(REPO_ROOT / "generated", gen, ignore=shutil.ignore_patterns("franka"))
+    out = tmp_path / "build"
+    out.mkdir()
+    for name in ("libdpcbf.so", "libdpcbf.so.stamp.json"):
+        shutil.copy2(build_dir() / name, out / name)
+    assert main(["--generated", str(gen), "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "libdpcbf.so is up to date" in printed and "franka" not in printed
