@@ -101,8 +101,7 @@ def test_matches_independent_qp(rows, u_ref, w2) -> None:
         assert sol.violation < 1e-4
         return
     assert gap <= TOL
-    if sol.status == STATUS_INEXACT:  # OSQP hit max_iter; its iterate is feasible but may be suboptimal
-        return
+    # A feasible but inexact OSQP iterate is refined to the exact optimum (never ``feasible_inexact`` here).
     assert sol.status in (STATUS_OPTIMAL, STATUS_REFERENCE)
     # Optimality by cost: with a row nearly parallel to a bound, a violation within tolerance can move u a
     # long way at almost no cost, so u itself is compared only where the problem is well conditioned.
