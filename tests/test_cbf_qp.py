@@ -17,7 +17,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from runtime.barriers.barrier import BodyGradient, BodyRates, CbfEvaluation, lie_derivatives
-from runtime.control.cbf_qp import (
+from runtime.control import (
     STATUS_BRAKE,
     STATUS_INEXACT,
     STATUS_OPTIMAL,
@@ -26,7 +26,7 @@ from runtime.control.cbf_qp import (
     BodyState,
     CbfQpController,
     ObstacleTerm,
-    _Result,
+    OsqpResult,
 )
 from runtime.errors import NonFiniteInputError, QpInfeasibleError
 from runtime.native.paths import REPO_ROOT
@@ -204,10 +204,10 @@ def test_degenerate_rows_are_solved_exactly() -> None:
 
 def test_brake_when_both_qps_fail(monkeypatch) -> None:
     ctrl = CbfQpController(LO, HI, max_constraints=1)
-    broken = _Result(status=11, iterations=0, x=None)  # OSQP_UNSOLVED
-    monkeypatch.setattr(ctrl._hard, "solve", lambda *a: broken)
-    monkeypatch.setattr(ctrl._relax, "solve", lambda *a: broken)
-    monkeypatch.setattr("runtime.control.cbf_qp._refine", lambda *a, **k: None)
+    broken = OsqpResult(status=11, iterations=0, x=None)  # OSQP_UNSOLVED
+    monkeypatch.setattr(ctrl._chain.hard, "solve", lambda *a: broken)
+    monkeypatch.setattr(ctrl._chain.relaxed, "solve", lambda *a: broken)
+    monkeypatch.setattr("runtime.control.chain.refine", lambda *a, **k: None)
     sol = ctrl.solve([0.5, 0.5], [0.0], [-0.9], [[1.0, 0.0]], [True], u_brake=[0.0, -1.0])
     assert sol.status == STATUS_BRAKE
     np.testing.assert_array_equal(sol.u, [0.0, -1.0])
@@ -299,7 +299,7 @@ def test_controller_imports_without_casadi() -> None:
                 if name == "casadi" or name.startswith("casadi."):
                     raise ImportError("casadi blocked")
         sys.meta_path.insert(0, Block())
-        from runtime.control.cbf_qp import CbfQpController
+        from runtime.control import CbfQpController
         c = CbfQpController([-1, -1], [1, 1], max_constraints=1)
         s = c.solve([0.5, 0.5], [0.0], [-0.9], [[1.0, 0.0]], [True])
         assert s.status == "optimal" and "casadi" not in sys.modules
@@ -340,8 +340,8 @@ def test_osqp_receives_only_changed_data() -> None:
     """q every solve; the CBF rows of l and the values of A only when they change; u never (constant)."""
     W = np.diag([1.0, 3.0])
     ctrl = CbfQpController(LO, HI, weights=[1.0, 3.0], max_constraints=2)
-    spy = _SpySolver(ctrl._hard._low)
-    ctrl._hard._low = spy
+    spy = _SpySolver(ctrl._chain.hard._low)
+    ctrl._chain.hard._low = spy
     G = [[1.0, 0.5], [0.2, -1.0]]
 
     def run(u_ref, b, active):

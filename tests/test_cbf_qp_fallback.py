@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from qp_reference import kkt_qp, relaxed_qp
 
-from runtime.control.cbf_qp import STATUS_OPTIMAL, STATUS_RELAXED, CbfQpController
+from runtime.control import STATUS_OPTIMAL, STATUS_RELAXED, CbfQpController
 
 LO, HI = np.array([-1.0, -2.0]), np.array([1.0, 2.0])
 
@@ -86,7 +86,7 @@ def test_feasible_inexact_osqp_result_is_refined_to_the_optimum(case) -> None:
     u_ref, lf, lg, u_opt = case
     ctrl = CbfQpController(LO, HI, max_constraints=1, osqp_settings={"max_iter": 10})
     raw = []
-    backend = ctrl._hard  # record what OSQP itself returned, to show the refinement had work to do
+    backend = ctrl._chain.hard  # record what OSQP itself returned, to show the refinement had work to do
     solve = backend.solve
 
     def spy(*args):

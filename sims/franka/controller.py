@@ -17,7 +17,7 @@ One step at the measured (q, q̇), with the terms of ``runtime.robots.franka`` (
    h depends on the pose and the linear velocity only. Nothing of the block's motion is neglected; the
    obstacle is static (v_B = ω_B = 0). The tightening ε = ``h_margin`` (deviation) keeps the sampled-data
    loop (1 ms, zero-order hold) on the safe side of h = 0: without it h settles a few 1e-3 below zero on
-   the boundary (measured). Solved by ``runtime.control.cbf_qp.CbfQpController`` (one row, 6 inputs, its OSQP
+   the boundary (measured). Solved by ``runtime.control.CbfQpController`` (one row, 6 inputs, its OSQP
    fallback chain; last link a braking wrench Λ(−k_b ẋ) + μ + p).
 5. Trigger dropouts (deviation): where the constraint is not imposed, the last correction ΔF = F* − F_ref
    fades out with time constant ``fade_time`` instead of vanishing in one step (the constraint does not
@@ -42,7 +42,7 @@ import numpy as np
 
 from runtime.barriers.barrier import Array, BodyRates, CbfEvaluation
 from runtime.barriers.cbf3d import DirectionalProjectionCbf3D
-from runtime.control.cbf_qp import BodyState, CbfQpController, StepRecord
+from runtime.control import BodyState, CbfQpController, StepRecord
 from runtime.geometry.polytope import ConvexPolytope
 from runtime.robots.franka import FrankaModel, FrankaTerms
 from sims.franka.scenario import Scenario

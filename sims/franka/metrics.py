@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from runtime.control.cbf_qp import STATUS_BRAKE, STATUS_RELAXED
+from runtime.control import STATUS_BRAKE, STATUS_RELAXED
 from sims.franka.scenario import Scenario
 from sims.franka.simulate import SimResult
 from sims.run_metrics import H_TOL, activations, percentiles_us

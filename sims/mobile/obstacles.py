@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from runtime.barriers.barrier import Array, BodyRates
-from runtime.control.cbf_qp import BodyState
+from runtime.control import BodyState
 
 
 @dataclass(frozen=True)

@@ -26,7 +26,7 @@ import numpy as np
 
 from runtime.barriers.barrier import Array, CbfEvaluation
 from runtime.barriers.cbf2d import DirectionalProjectionCbf2D
-from runtime.control.cbf_qp import BodyState, CbfQpController, ObstacleTerm
+from runtime.control import BodyState, CbfQpController, ObstacleTerm
 from sims.mobile.scenario import Scenario
 from sims.mobile.unicycle import barrier_rates, body_state, rk4_step
 from sims.mobile.world import World

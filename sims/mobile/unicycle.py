@@ -36,7 +36,7 @@ import math
 import numpy as np
 
 from runtime.barriers.barrier import Array, BodyRates
-from runtime.control.cbf_qp import BodyState
+from runtime.control import BodyState
 
 _ZERO2x2 = np.zeros((2, 2))
 _HEADING_INPUT = np.array([[1.0, 0.0]])
