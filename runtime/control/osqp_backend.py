@@ -127,7 +127,8 @@ class OsqpBackend:
     Raises
     ------
     InvalidParameterError
-        ``fast_path=True`` but the installed osqp has no usable private solver object.
+        ``fast_path=True`` but the installed osqp has no usable private solver object, or OSQP rejects a
+        setting.
     SolverError
         OSQP rejected the setup (e.g. P not positive semidefinite).
     """
@@ -141,6 +142,9 @@ class OsqpBackend:
             self._prob.setup(P, self._q, A, self._l, self._u, **settings)
         except osqp.OSQPException as exc:
             raise SolverError("OSQP rejected the QP setup", osqp_error=exc.args) from exc
+        except (ValueError, TypeError) as exc:  # the wrapper's checks of the settings
+            raise InvalidParameterError(f"osqp_settings rejected by OSQP: {exc}",
+                                        osqp_settings=settings) from exc
         low = private_solver(self._prob) if fast_path is not False else None
         if fast_path and low is None:
             raise InvalidParameterError(
