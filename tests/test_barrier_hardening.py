@@ -13,7 +13,7 @@ from runtime.barriers.barrier import Alpha0Schedule, BodyRates, lie_derivatives
 from runtime.barriers.cbf2d import DirectionalProjectionCbf2D
 from runtime.barriers.cbf3d import DirectionalProjectionCbf3D
 from runtime.barriers.reference2d import ReferenceCbf2D
-from runtime.control.cbf_qp import CbfQpController
+from runtime.control import CbfQpController
 from runtime.errors import InvalidParameterError
 from runtime.geometry.polygon2d import rectangle
 from runtime.geometry.polytope import ConvexPolytope

@@ -127,7 +127,7 @@ class SpatialCbfConfig(CbfConfig):
 
 @dataclass(frozen=True, kw_only=True)
 class QpConfig:
-    """CBF-QP options common to both sims (eqs. 40–41, ``runtime.control.cbf_qp``), JSON section ``qp``.
+    """CBF-QP options common to both sims (eqs. 40–41, ``runtime.control``), JSON section ``qp``.
 
     Attributes
     ----------
