@@ -1,8 +1,8 @@
 """Compile and run ``bench/c/bench_min_scaling.c`` against the generated C (see that file for the protocol).
 
-The harness is compiled at bench time from the generated sources listed in the manifest (the same files as
-``build/libdpcbf.so``) with the manifest's flags minus ``-shared``/``-fPIC`` (an executable), into the output
-folder. It honours ``DPCBF_GENERATED_DIR`` like the runtime.
+The harness is compiled at bench time from the generated sources and the drivers listed in the manifest
+(the same files as ``build/libdpcbf.so``) with the manifest's flags minus ``-shared``/``-fPIC`` (an
+executable), into the output folder. It honours ``DPCBF_GENERATED_DIR`` like the runtime.
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from bench.pairs import PairCase
+from runtime.native.drivers import driver_dir, driver_files
 from runtime.native.manifest import read_manifest
 from runtime.native.paths import generated_dir
 
@@ -38,7 +39,8 @@ def compile_harness(out_dir: Path, gen_dir: Path | None = None) -> tuple[Path, l
     flags = [f for f in b["cflags"] if f not in ("-shared", "-fPIC")]
     exe = out_dir / "bench_min_scaling"
     cmd = [os.environ.get("CC") or b["cc"], *flags, str(HARNESS_SOURCE),
-           *[str(gen_dir / s) for s in b["sources"]], "-I", str(gen_dir), "-o", str(exe), *b["libs"]]
+           *[str(gen_dir / s) for s in b["sources"]], *map(str, driver_files(man)),
+           "-I", str(gen_dir), "-I", str(driver_dir(man)), "-o", str(exe), *b["libs"]]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
         raise HarnessError(f"compiling the C harness failed:\n{shlex.join(cmd)}\n{proc.stdout}{proc.stderr}")

@@ -20,9 +20,12 @@ from typing import Any
 import numpy as np
 
 from bench.padding import PreparedPair, fold_gradient, prepare_pair
+from runtime.native.contract import current
 
 LAM_EPS = 1e-12
-FLAG_WARM, FLAG_COLD_RESTART, FLAG_NOT_PORTED = 1, 2, 4
+# The solver's flag bits (codegen/contract.py via the manifest); FALLBACK_NOT_PORTED is this port's own bit.
+FLAG_WARM, FLAG_COLD_RESTART, FLAG_NOT_PORTED = (
+    current().flags[k] for k in ("WARM", "COLD_RESTART", "FALLBACK_NOT_PORTED"))
 
 
 @dataclass(slots=True)

@@ -8,8 +8,10 @@ from typing import Any
 
 from bench.pairs import KINDS, PairCase
 from bench.stats import int_stats, max_abs, ratio, summarize_ns
+from runtime.native.contract import current
 
-FLAG_BITS = {"warm": 1, "cold_restart": 2, "dual_fallback": 4, "boundary": 8}
+FLAG_BITS = {k.lower(): current().flags[k] for k in ("WARM", "COLD_RESTART", "DUAL_FALLBACK", "BOUNDARY")}
+_FALLBACK = FLAG_BITS["cold_restart"] | FLAG_BITS["dual_fallback"]  # the solve left the plain Newton path
 ALPHA_AGREEMENT = 1e-6  # |α − α_runtime| counted as agreement for the reference solvers
 TARGETS_US = {"c_warm_n8": 2.0, "py_warm_n8": 5.0, "py_cold": 10.0}
 TARGET_SPEEDUP = 200.0
@@ -24,7 +26,7 @@ def _cat(records: list[dict[str, Any]], idx: list[int], key: str) -> list[float]
 def _flags(flags: list[int]) -> dict[str, float]:
     n = max(len(flags), 1)
     out = {name: sum(1 for f in flags if f & bit) / n for name, bit in FLAG_BITS.items()}
-    out["any_fallback"] = sum(1 for f in flags if f & 6) / n
+    out["any_fallback"] = sum(1 for f in flags if f & _FALLBACK) / n
     return out
 
 
@@ -78,7 +80,8 @@ def _group(cases: list[PairCase], methods: dict[str, Any], idx: list[int]) -> di
     if vm is not None:
         g["vm"]["evaluations"] = {m: int_stats([vm[i][m]["evaluations"] for i in idx]) for m in MODES}
         g["vm"]["not_converged"] = {m: sum(not vm[i][m]["converged"] for i in idx) for m in MODES}
-        plain = [(i, m) for i in idx for m in MODES if vm[i][m]["converged"] and not rt[i][m]["flags"] & 6]
+        plain = [(i, m) for i in idx for m in MODES
+                 if vm[i][m]["converged"] and not rt[i][m]["flags"] & _FALLBACK]
         g["vm"]["same_iterations"] = all(vm[i][m]["iterations"] == rt[i][m]["iterations"] for i, m in plain)
         g["vm"]["agreement"] = _agreement(rt, vm, idx,
                                           lambda r, m: r[m]["alpha"] if r[m]["converged"] else None)

@@ -28,7 +28,10 @@ class CodegenConfig:
     k_max: int = 16
     casadi_int: str = "long long int"
     casadi_real: str = "double"
-    cflags: tuple[str, ...] = ("-O3", "-fPIC", "-shared", "-std=c99", "-Wall", "-Wno-unused-variable")
+    cflags: tuple[str, ...] = (
+        "-O3", "-fPIC", "-shared", "-std=c99", "-Wall", "-Wno-unused-variable", "-fvisibility=hidden",
+        "-DGCC_HASCLASSVISIBILITY",  # CasADi's CASADI_SYMBOL_EXPORT: generated functions stay visible
+    )
 
     def name(self, suffix: str) -> str:
         """Model-prefixed symbol name."""

@@ -58,7 +58,8 @@ def test_polygon_distance_touching_and_parallel_faces(lib) -> None:
         assert bool(got[5]) == ref.overlapping == overlapping
         np.testing.assert_array_equal(got, [ref.distance, *ref.point_a, *ref.point_b, float(overlapping)])
     assert c_distance(lib, a, world_vertices(BOX, (4.0, 3.0), 0.0))[0] == pytest.approx(math.hypot(1, 1))
-    assert lib.driver("poly_distance2d")(a.ctypes.data, 2, a.ctypes.data, 4, np.zeros(6).ctypes.data) == -2
+    status = lib.driver("poly_distance2d")(a.ctypes.data, 2, a.ctypes.data, 4, np.zeros(6).ctypes.data)
+    assert status == lib.contract.status["DP2D_BAD_COUNT"]
 
 
 def pair(shape_a, shape_b, **kw) -> tuple[DirectionalProjectionCbf2D, DirectionalProjectionCbf2D]:
@@ -141,7 +142,7 @@ def test_edge_cases_match_reference() -> None:
         assert not ev[name].active and not np.any(ev[name].grad_a.velocity), name
 
 
-def test_c_pipeline_errors(lib, monkeypatch) -> None:
+def test_c_pipeline_errors(lib) -> None:
     cbf = DirectionalProjectionCbf2D(BOX, TRI, SCHEDULE)
     z = np.zeros(2)
     with pytest.raises(NonFiniteInputError) as err:
@@ -154,22 +155,13 @@ def test_c_pipeline_errors(lib, monkeypatch) -> None:
         cbf.evaluate(z, 0.0, z, np.full(2, 5.0), 0.0, z)
     with pytest.raises(ValueError, match="backend"):
         DirectionalProjectionCbf2D(BOX, TRI, SCHEDULE, backend="c", function=lambda *a: a, n_max=lib.n_max)
-
-    class Smaller:  # a library whose struct differs from runtime/barriers/cbf2d.py's mirror
-        model, n_max = lib.model, lib.n_max
-
-        def driver(self, name: str):
-            return (lambda: 8) if name == "dp2d_args_size" else lib.driver(name)
-
-    monkeypatch.setattr("runtime.barriers.cbf2d._library", lambda: Smaller())
-    with pytest.raises(GeneratedCodeStale, match="layout"):
-        DirectionalProjectionCbf2D(BOX, TRI, SCHEDULE)
+    # a struct layout that differs from the library is caught when the library loads: tests/test_contract.py
 
 
-def test_struct_mirror_matches_the_library(lib) -> None:
-    from runtime.barriers.cbf2d import _Dp2dArgs
-
-    assert lib.driver("dp2d_args_size")() == C.sizeof(_Dp2dArgs)
+def test_struct_from_the_manifest_matches_the_library(lib) -> None:
+    cbf = DirectionalProjectionCbf2D(BOX, TRI, SCHEDULE)
+    assert type(cbf._args) is lib.contract.struct("dp2d_args")
+    assert lib.driver("dp2d_args_size")() == C.sizeof(type(cbf._args))
 
 
 def test_c_records_are_complete_and_independent() -> None:

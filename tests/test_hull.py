@@ -14,22 +14,20 @@ from runtime.errors import DegeneratePolygonError, NonFiniteInputError
 from runtime.geometry.hull import DEFAULT_REL_TOL, convex_hull, hull_indices, signed_area
 from runtime.geometry.polytope import ConvexPolytope
 from runtime.geometry.rotation import exp_so3, project_points, projection_rotation
+from runtime.native.contract import current
 
 CSRC = Path(__file__).resolve().parent.parent / "codegen" / "csrc"
 
 
 @pytest.fixture(scope="module")
 def c_hull(tmp_path_factory):
-    """hull2d.c compiled on its own (warnings are errors), as shipped but with the model prefix filled in."""
+    """hull2d.c compiled on its own (warnings are errors) against the generated headers, as the build does."""
     cc = shutil.which("gcc") or shutil.which("cc")
     assert cc is not None, "a C compiler is required (the build step needs one too)"
     d = tmp_path_factory.mktemp("hull2d")
-    for name in ("hull2d.c", "hull2d.h"):
-        text = (CSRC / name).read_text().replace("@MODEL@", "dpcbf").replace("@MODEL_UPPER@", "DPCBF")
-        (d / name).write_text(text)
     lib = d / "libhull2d.so"
-    cmd = [cc, "-O3", "-fPIC", "-shared", "-std=c99", "-Wall", "-Wextra", "-Werror", str(d / "hull2d.c"),
-           "-o", str(lib), "-lm"]
+    cmd = [cc, "-O3", "-fPIC", "-shared", "-std=c99", "-Wall", "-Wextra", "-Werror", str(CSRC / "hull2d.c"),
+           "-I", str(CSRC.parent.parent / "generated"), "-I", str(CSRC), "-o", str(lib), "-lm"]
     subprocess.run(cmd, check=True, capture_output=True, text=True)
     fn = C.CDLL(str(lib)).dpcbf_hull2d
     fn.restype = C.c_int
@@ -81,11 +79,12 @@ def test_degenerate_counts(c_hull):
 
 
 def test_c_error_codes(c_hull):
-    assert c_hull(np.zeros((0, 2)))[0] == -1
-    assert c_hull(np.zeros((257, 2)))[0] == -1
+    codes = current().status
+    assert c_hull(np.zeros((0, 2)))[0] == codes["HULL2D_BAD_COUNT"]
+    assert c_hull(np.zeros((257, 2)))[0] == codes["HULL2D_BAD_COUNT"]
     p = np.random.default_rng(1).normal(size=(5, 2))
     p[3, 1] = np.nan
-    assert c_hull(p)[0] == -2
+    assert c_hull(p)[0] == codes["HULL2D_NONFINITE"]
     with pytest.raises(NonFiniteInputError):
         hull_indices(p)
 

@@ -69,10 +69,23 @@ def test_new_symbolic_source_is_stale(workspace) -> None:
 
 def test_hand_edited_generated_file_is_stale(workspace) -> None:
     build(workspace["gen"], workspace["out"])
-    p = workspace["gen"] / "dpcbf_min_scaling.c"
+    p = workspace["gen"] / "dpcbf_contract.c"
     p.write_text(p.read_text() + "\n/* edit */\n")
-    with pytest.raises(GeneratedCodeStale, match="dpcbf_min_scaling.c"):
+    with pytest.raises(GeneratedCodeStale, match="dpcbf_contract.c"):
         _load(workspace)
+
+
+def test_edited_driver_source_is_stale_at_load_and_build(workspace) -> None:
+    """The drivers compile from codegen/csrc (not copied into generated/): an edit there is still caught."""
+    build(workspace["gen"], workspace["out"])
+    p = workspace["src"] / "codegen" / "csrc" / "dp2d.c"
+    p.write_text(p.read_text() + "\n/* edit */\n")
+    with pytest.raises(GeneratedCodeStale, match="make generate") as exc:
+        _load(workspace)
+    assert "codegen/csrc/dp2d.c" in exc.value.context["changed"]
+    with pytest.raises(GeneratedCodeStale, match="driver sources changed") as exc:
+        build(workspace["gen"], workspace["out"])
+    assert exc.value.context["changed"] == ["codegen/csrc/dp2d.c"]
 
 
 def test_library_from_other_generation_is_stale(workspace) -> None:

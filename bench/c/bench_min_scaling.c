@@ -25,7 +25,7 @@
 
 #include "dpcbf_config.h"
 #include "dpcbf_funcs.h"
-#include "dpcbf_min_scaling.h"
+#include "dpcbf_contract.h"
 
 #define NMAX DPCBF_N_MAX
 #define MAX_IN_SIZE 256
@@ -94,6 +94,7 @@ static void print_out(const char *key, const double *o, int st) {
 
 int main(int argc, char **argv) {
     if (argc != 2) fail("usage: bench_min_scaling CASES_FILE");
+    if (dpcbf_workspace_check() != DPCBF_OK) fail("generated work sizes exceed the compiled buffers");
     FILE *f = fopen(argv[1], "r");
     if (!f) fail("cannot open the cases file");
     char magic[32];

@@ -2,11 +2,10 @@
 #include <math.h>
 #include <string.h>
 
-#include "@MODEL@_config.h"
-#include "@MODEL@_funcs.h"
+#include "common.h"
 #include "dp2d.h"
 
-#define NMAX @MODEL_UPPER@_N_MAX
+#define NMAX DP_N_MAX
 
 /* Edge parameter and side of q: u = (q - z) / e = ur + i ui, computed as numpy divides complex128 (Smith's
  * method), so that both implementations see the same Re u (projection onto the edge) and Im u (sign of
@@ -69,25 +68,28 @@ static void scan_edges(const double *p, int np_, const double *q, int nq, PairSc
     }
 }
 
-int @MODEL@_poly_distance2d(const double *a, int na, const double *b, int nb, double *out) {
-    if (na < 3 || nb < 3) return @MODEL_UPPER@_DP2D_BAD_COUNT;
-    PairScan ab = {INFINITY, 0, 0, 0, 0, 0, 0, 0}, ba = {INFINITY, 0, 0, 0, 0, 0, 0, 0};
+typedef DP_SYM(distance2d_result) Dist;
+
+int DP_SYM(poly_distance2d)(const double *a, int na, const double *b, int nb, Dist *out) {
+    if (na < 3 || nb < 3) return DPCBF_DP2D_BAD_COUNT;
+    PairScan ab = {.dist = INFINITY}, ba = {.dist = INFINITY};
     scan_edges(a, na, b, nb, &ab); /* edges of A, vertices of B */
     scan_edges(b, nb, a, na, &ba); /* edges of B, vertices of A */
-    memset(out, 0, 6 * sizeof(double));
+    *out = (Dist){.d_min = 0.0};
     if (!ab.separated && !ba.separated) { /* no edge separates: overlap (touching counts) */
-        out[5] = 1.0;
+        out->overlap = 1.0;
         return 0;
     }
     const PairScan *s = (ba.dist < ab.dist) ? &ba : &ab; /* ties: the first pair, an edge of A */
     const double *vert = (s == &ab) ? b : a;
     double ox = s->zx + s->t * s->ex, oy = s->zy + s->t * s->ey; /* closest point on the edge */
     double vx = vert[2 * s->vertex], vy = vert[2 * s->vertex + 1];
-    out[0] = s->dist;
+    double *on_a = out->witness_a, *on_b = out->witness_b;
+    out->d_min = s->dist;
     if (s == &ab) {
-        out[1] = ox; out[2] = oy; out[3] = vx; out[4] = vy;
+        on_a[0] = ox; on_a[1] = oy; on_b[0] = vx; on_b[1] = vy;
     } else {
-        out[1] = vx; out[2] = vy; out[3] = ox; out[4] = oy;
+        on_a[0] = vx; on_a[1] = vy; on_b[0] = ox; on_b[1] = oy;
     }
     return 0;
 }
@@ -103,76 +105,63 @@ static void world(const double *v, int n, double px, double py, double th, doubl
     }
 }
 
-static double distance_at(const @MODEL@_dp2d_args *a, const double *x, double dt, double *dist) {
+static double distance_at(const DP_SYM(dp2d_args) *a, const double *x, double dt, Dist *dist) {
     double wa[2 * NMAX], wb[2 * NMAX];
     world(a->va, a->na, x[0] + dt * x[3], x[1] + dt * x[4], x[2] + dt * x[5], wa);
     world(a->vb, a->nb, x[6] + dt * x[9], x[7] + dt * x[10], x[8] + dt * x[11], wb);
-    @MODEL@_poly_distance2d(wa, a->na, wb, a->nb, dist);
-    return dist[0];
+    DP_SYM(poly_distance2d)(wa, a->na, wb, a->nb, dist);
+    return dist->d_min;
 }
 
-static double alpha0_value(const @MODEL@_dp2d_args *a, double d) {
+static double alpha0_value(const DP_SYM(dp2d_args) *a, double d) {
     return a->alpha0_mode ? a->alpha0_const : exp(-a->tau * fmax(d, 0.0)) + a->delta; /* eq. 37 */
 }
 
 /* d d_min / dt from the rigid-body velocities v + omega perp(w - p) of the witness points; 0 when
  * overlapping (runtime.geometry.distance2d.distance_rate). */
-static double distance_rate(const double *x, const double *dist) {
-    if (dist[5] != 0.0 || dist[0] <= 0.0) return 0.0;
-    double ax = dist[1] - x[0], ay = dist[2] - x[1];
-    double bx = dist[3] - x[6], by = dist[4] - x[7];
+static double distance_rate(const double *x, const Dist *dist) {
+    if (dist->overlap != 0.0 || dist->d_min <= 0.0) return 0.0;
+    const double *wa = dist->witness_a, *wb = dist->witness_b;
+    double ax = wa[0] - x[0], ay = wa[1] - x[1];
+    double bx = wb[0] - x[6], by = wb[1] - x[7];
     double dvx = (x[9] - x[11] * by) - (x[3] - x[5] * ay);
     double dvy = (x[10] + x[11] * bx) - (x[4] + x[5] * ax);
-    double nx = dist[3] - dist[1], ny = dist[4] - dist[2];
-    return (nx * dvx + ny * dvy) / dist[0];
+    double nx = wb[0] - wa[0], ny = wb[1] - wa[1];
+    return (nx * dvx + ny * dvy) / dist->d_min;
 }
 
-#ifdef @MODEL@_seg2d_SZ_ARG /* defined by the generated header when codegen.projection2d is registered */
+#ifdef DP_HAVE_SEG2D /* defined by the generated header when codegen.projection2d is registered */
 
 /* alpha and its gradients from the generated seg2d (eq. 42); velocities as given (the caller applies the
  * floor). Returns the seg2d status. */
-static int seg2d(const @MODEL@_dp2d_args *a, const double *x, const double *vel_a, const double *vel_b,
+static int seg2d(const DP_SYM(dp2d_args) *a, const double *x, const double *vel_a, const double *vel_b,
                  double *alpha, double *ga, double *gb) {
-    const casadi_real *arg[@MODEL_UPPER@_WORK_ARG + 1];
-    casadi_real *res[@MODEL_UPPER@_WORK_RES + 1];
-    casadi_int iw[@MODEL_UPPER@_WORK_IW + 1];
-    casadi_real w[@MODEL_UPPER@_WORK_W + 1];
-    arg[0] = a->va; arg[1] = a->ma; arg[2] = x; arg[3] = x + 2; arg[4] = vel_a;
-    arg[5] = a->vb; arg[6] = a->mb; arg[7] = x + 6; arg[8] = x + 8; arg[9] = vel_b; arg[10] = &a->eps;
-    res[0] = alpha; res[1] = ga; res[2] = gb; res[3] = 0; res[4] = 0; /* seg and normal not needed */
-    return @MODEL@_seg2d(arg, res, iw, w, 0);
+    const double *in[] = {a->va, a->ma, x, x + 2, vel_a, a->vb, a->mb, x + 6, x + 8, vel_b, &a->eps};
+    double *out[] = {alpha, ga, gb, NULL, NULL}; /* seg and normal not needed */
+    return DP_CALL(DP_SYM(seg2d), in, out);
 }
 
-static int seg2d_workspace_fits(void) {
-    casadi_int sz_arg, sz_res, sz_iw, sz_w;
-    @MODEL@_seg2d_work(&sz_arg, &sz_res, &sz_iw, &sz_w);
-    return sz_arg <= @MODEL_UPPER@_WORK_ARG + 1 && sz_res <= @MODEL_UPPER@_WORK_RES + 1 &&
-           sz_iw <= @MODEL_UPPER@_WORK_IW + 1 && sz_w <= @MODEL_UPPER@_WORK_W + 1;
-}
-
-int @MODEL@_dp2d_call(const @MODEL@_dp2d_args *a) {
+int DP_SYM(dp2d_call)(const DP_SYM(dp2d_args) *a) {
     const double *x = a->state;
-    double *out = a->out;
-    if (!seg2d_workspace_fits()) return @MODEL_UPPER@_DP2D_WORKSPACE;
-    if (a->na < 3 || a->na > NMAX || a->nb < 3 || a->nb > NMAX) return @MODEL_UPPER@_DP2D_BAD_COUNT;
-    if ((unsigned)a->alpha0_mode > 1u || (unsigned)a->rate_mode > 1u) return @MODEL_UPPER@_DP2D_BAD_MODE;
-    for (int i = 0; i < @MODEL_UPPER@_DP2D_STATE_SIZE; ++i)
-        if (!isfinite(x[i])) return @MODEL_UPPER@_DP2D_NONFINITE;
+    DP_SYM(dp2d_result) *out = a->out;
+    if (a->na < 3 || a->na > NMAX || a->nb < 3 || a->nb > NMAX) return DPCBF_DP2D_BAD_COUNT;
+    if ((unsigned)a->alpha0_mode > 1u || (unsigned)a->rate_mode > 1u) return DPCBF_DP2D_BAD_MODE;
+    if (!dp_all_finite(x, DP_DP2D_STATE_SIZE)) return DPCBF_DP2D_NONFINITE;
 
     double xrx = x[6] - x[0], xry = x[7] - x[1];
     double vrx = x[9] - x[3], vry = x[10] - x[4];
     double speed = hypot(vrx, vry);
     int active = xrx * vrx + xry * vry <= 0.0 && speed >= a->v_floor; /* eqs. 36, 42 + floor */
 
-    double dist[6];
-    double d_min = distance_at(a, x, 0.0, dist);
+    Dist dist;
+    double d_min = distance_at(a, x, 0.0, &dist);
     double alpha0 = alpha0_value(a, d_min), alpha0_dot;
     if (a->rate_mode == 0) {
-        double d_dot = distance_rate(x, dist);
+        double d_dot = distance_rate(x, &dist);
         alpha0_dot = a->alpha0_mode ? 0.0 : -a->tau * exp(-a->tau * fmax(d_min, 0.0)) * d_dot;
     } else { /* eq. 38: forward difference along constant velocity and heading rate */
-        double next[6];
-        double d_next = distance_at(a, x, a->fd_step, next);
+        Dist next;
+        double d_next = distance_at(a, x, a->fd_step, &next);
         alpha0_dot = (alpha0_value(a, d_next) - alpha0) / a->fd_step;
     }
 
@@ -190,29 +179,31 @@ int @MODEL@_dp2d_call(const @MODEL@_dp2d_args *a) {
             vel_b[0] = 1.0; vel_b[1] = 0.0;
         }
     }
-    double alpha, *grad = out + @MODEL_UPPER@_DP2D_OUT_GRAD;
-    if (seg2d(a, x, vel_a, vel_b, &alpha, grad, grad + 5) != 0) return @MODEL_UPPER@_DP2D_SEG2D_STATUS;
-    if (!active && !(a->grad_mode && speed >= a->v_floor)) memset(grad, 0, 10 * sizeof(double));
+    double alpha;
+    if (seg2d(a, x, vel_a, vel_b, &alpha, out->grad_a, out->grad_b) != 0) return DPCBF_DP2D_SEG2D_STATUS;
+    if (!active && !(a->grad_mode && speed >= a->v_floor)) {
+        memset(out->grad_a, 0, sizeof out->grad_a);
+        memset(out->grad_b, 0, sizeof out->grad_b);
+    }
 
-    out[@MODEL_UPPER@_DP2D_OUT_H] = alpha - alpha0;
-    out[@MODEL_UPPER@_DP2D_OUT_ALPHA] = alpha;
-    out[@MODEL_UPPER@_DP2D_OUT_ALPHA0] = alpha0;
-    out[@MODEL_UPPER@_DP2D_OUT_ALPHA0_DOT] = alpha0_dot;
-    out[@MODEL_UPPER@_DP2D_OUT_D_MIN] = d_min;
-    out[@MODEL_UPPER@_DP2D_OUT_ACTIVE] = active ? 1.0 : 0.0;
-    out[@MODEL_UPPER@_DP2D_OUT_OVERLAP] = dist[5];
-    out[@MODEL_UPPER@_DP2D_OUT_SPEED] = speed;
-    memcpy(out + @MODEL_UPPER@_DP2D_OUT_WITNESS, dist + 1, 4 * sizeof(double));
-    return isfinite(alpha) ? 0 : @MODEL_UPPER@_DP2D_ALPHA_NONFINITE;
+    out->h = alpha - alpha0;
+    out->alpha = alpha;
+    out->alpha0 = alpha0;
+    out->alpha0_dot = alpha0_dot;
+    out->d_min = d_min;
+    out->active = active ? 1.0 : 0.0;
+    out->overlap = dist.overlap;
+    out->speed = speed;
+    memcpy(out->witness_a, dist.witness_a, sizeof out->witness_a);
+    memcpy(out->witness_b, dist.witness_b, sizeof out->witness_b);
+    return isfinite(alpha) ? 0 : DPCBF_DP2D_ALPHA_NONFINITE;
 }
 
 #else /* seg2d not generated: the entry point exists but reports it */
 
-int @MODEL@_dp2d_call(const @MODEL@_dp2d_args *a) {
+int DP_SYM(dp2d_call)(const DP_SYM(dp2d_args) *a) {
     (void)a;
-    return @MODEL_UPPER@_DP2D_MISSING;
+    return DPCBF_MISSING;
 }
 
 #endif
-
-int @MODEL@_dp2d_args_size(void) { return (int)sizeof(@MODEL@_dp2d_args); }

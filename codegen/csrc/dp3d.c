@@ -2,16 +2,15 @@
 #include <math.h>
 #include <string.h>
 
-#include "@MODEL@_config.h"
-#include "@MODEL@_funcs.h"
+#include "common.h"
 #include "dp3d.h"
 #include "hull2d.h"
 #include "min_scaling.h"
 
-#define KMAX @MODEL_UPPER@_K_MAX
-#define NMAX @MODEL_UPPER@_N_MAX
+#define KMAX DP_K_MAX
+#define NMAX DP_N_MAX
 
-#ifdef @MODEL@_proj3d_SZ_ARG /* defined by the generated header when codegen.projection3d is registered */
+#ifdef DP_HAVE_PROJ3D /* defined by the generated header when codegen.projection3d is registered */
 
 typedef struct {
     double p2[2 * KMAX];     /* projected vertices, (k, 2) row-major */
@@ -28,17 +27,13 @@ static int project(const double *q, int k, const double *r, const double *rot, c
     memcpy(qbuf, q, sizeof(double) * 3 * k);
     for (int i = 0; i < 3; ++i)
         for (int j = 0; j < 3; ++j) rot_cm[3 * j + i] = rot[3 * i + j]; /* row-major -> column-major */
-    const casadi_real *arg[@MODEL_UPPER@_WORK_ARG + 1];
-    casadi_real *res[@MODEL_UPPER@_WORK_RES + 1];
-    casadi_int iw[@MODEL_UPPER@_WORK_IW + 1];
-    casadi_real w[@MODEL_UPPER@_WORK_W + 1];
-    arg[0] = qbuf; arg[1] = r; arg[2] = rot_cm; arg[3] = v_rel;
-    res[0] = pr->p2; res[1] = pr->jac;
-    @MODEL@_proj3d(arg, res, iw, w, 0);
-    pr->nh = @MODEL@_hull2d(pr->p2, k, hull_tol, pr->hull);
-    if (pr->nh == -2) return @MODEL_UPPER@_DP3D_NONFINITE;
-    if (pr->nh < 3) return @MODEL_UPPER@_DP3D_HULL_DEGENERATE;
-    if (pr->nh > NMAX) return @MODEL_UPPER@_DP3D_HULL_TOO_MANY;
+    const double *in[] = {qbuf, r, rot_cm, v_rel};
+    double *out[] = {pr->p2, pr->jac};
+    DP_CALL(DP_SYM(proj3d), in, out);
+    pr->nh = DP_SYM(hull2d)(pr->p2, k, hull_tol, pr->hull);
+    if (pr->nh == DPCBF_HULL2D_NONFINITE) return DPCBF_DP3D_NONFINITE;
+    if (pr->nh < 3) return DPCBF_DP3D_HULL_DEGENERATE;
+    if (pr->nh > NMAX) return DPCBF_DP3D_HULL_TOO_MANY;
     for (int j = 0; j < pr->nh; ++j) {
         pr->poly[2 * j] = pr->p2[2 * pr->hull[j]];
         pr->poly[2 * j + 1] = pr->p2[2 * pr->hull[j] + 1];
@@ -59,36 +54,28 @@ static void chain(const Projected *pr, const double *gpoly, double g[9]) {
     }
 }
 
-static int dp3d_all_finite(const double *x, int n) {
-    for (int i = 0; i < n; ++i) if (!isfinite(x[i])) return 0;
-    return 1;
-}
-
-int @MODEL@_dp3d_alpha(const double *qa, int ka, const double *ra, const double *rot_a,
-                       const double *qb, int kb, const double *rb, const double *rot_b,
-                       const double *v_rel, double kappa, const double *warm, int max_iter, double tol,
-                       double hull_tol, double *out, double *grad, int *hull_a, int *hull_b) {
-    casadi_int sz_arg, sz_res, sz_iw, sz_w;
-    @MODEL@_proj3d_work(&sz_arg, &sz_res, &sz_iw, &sz_w);
-    if (sz_arg > @MODEL_UPPER@_WORK_ARG + 1 || sz_res > @MODEL_UPPER@_WORK_RES + 1 ||
-        sz_iw > @MODEL_UPPER@_WORK_IW + 1 || sz_w > @MODEL_UPPER@_WORK_W + 1)
-        return @MODEL_UPPER@_DP3D_WORKSPACE;
-    if (ka < 4 || ka > KMAX || kb < 4 || kb > KMAX) return @MODEL_UPPER@_DP3D_BAD_COUNT;
-    if (!dp3d_all_finite(ra, 3) || !dp3d_all_finite(rb, 3) || !dp3d_all_finite(rot_a, 9) || !dp3d_all_finite(rot_b, 9) || !dp3d_all_finite(v_rel, 3) ||
-        !dp3d_all_finite(qa, 3 * ka) || !dp3d_all_finite(qb, 3 * kb) || !(hypot(hypot(v_rel[0], v_rel[1]), v_rel[2]) > 0))
-        return @MODEL_UPPER@_DP3D_NONFINITE;
+static int dp3d_alpha(const double *qa, int ka, const double *ra, const double *rot_a,
+                      const double *qb, int kb, const double *rb, const double *rot_b,
+                      const double *v_rel, double kappa, const double *warm, int max_iter, double tol,
+                      double hull_tol, DP_SYM(dp3d_result) *out, double *grad, int *hull_a, int *hull_b) {
+    if (ka < 4 || ka > KMAX || kb < 4 || kb > KMAX) return DPCBF_DP3D_BAD_COUNT;
+    if (!dp_all_finite(ra, 3) || !dp_all_finite(rb, 3) || !dp_all_finite(rot_a, 9) ||
+        !dp_all_finite(rot_b, 9) || !dp_all_finite(v_rel, 3) || !dp_all_finite(qa, 3 * ka) ||
+        !dp_all_finite(qb, 3 * kb) || !(hypot(hypot(v_rel[0], v_rel[1]), v_rel[2]) > 0))
+        return DPCBF_DP3D_NONFINITE;
     Projected pa, pb;
     int code;
     if ((code = project(qa, ka, ra, rot_a, v_rel, hull_tol, &pa))) return code;
     if ((code = project(qb, kb, rb, rot_b, v_rel, hull_tol, &pb))) return code;
     if (hull_a) memcpy(hull_a, pa.hull, sizeof(int) * pa.nh);
     if (hull_b) memcpy(hull_b, pb.hull, sizeof(int) * pb.nh);
-    double ms[7], ga[2 * NMAX], gb[2 * NMAX];
-    int st = @MODEL@_min_scaling_pp(pa.poly, pa.nh, pb.poly, pb.nh, kappa, warm, max_iter, tol, ms,
+    DP_SYM(ms_result) ms; /* packed doubles: the solver's double[7] */
+    double ga[2 * NMAX], gb[2 * NMAX];
+    int st = DP_SYM(min_scaling_pp)(pa.poly, pa.nh, pb.poly, pb.nh, kappa, warm, max_iter, tol, (double *)&ms,
                                     grad ? ga : NULL, grad ? gb : NULL, NULL, NULL);
-    memcpy(out, ms, sizeof ms);
-    out[7] = pa.nh;
-    out[8] = pb.nh;
+    *out = (DP_SYM(dp3d_result)){.alpha = ms.alpha, .z = {ms.z[0], ms.z[1]}, .lam = ms.lam,
+                                 .iterations = ms.iterations, .residual = ms.residual, .flags = ms.flags,
+                                 .n_hull_a = pa.nh, .n_hull_b = pb.nh};
     if (st != 0 || !grad) return st;
     double da[9], db[9];
     chain(&pa, ga, da);
@@ -107,22 +94,20 @@ int @MODEL@_dp3d_alpha(const double *qa, int ka, const double *ra, const double 
 
 #else /* projection functions not generated: the entry point exists but reports it */
 
-int @MODEL@_dp3d_alpha(const double *qa, int ka, const double *ra, const double *rot_a,
-                       const double *qb, int kb, const double *rb, const double *rot_b,
-                       const double *v_rel, double kappa, const double *warm, int max_iter, double tol,
-                       double hull_tol, double *out, double *grad, int *hull_a, int *hull_b) {
+static int dp3d_alpha(const double *qa, int ka, const double *ra, const double *rot_a,
+                      const double *qb, int kb, const double *rb, const double *rot_b,
+                      const double *v_rel, double kappa, const double *warm, int max_iter, double tol,
+                      double hull_tol, DP_SYM(dp3d_result) *out, double *grad, int *hull_a, int *hull_b) {
     (void)qa; (void)ka; (void)ra; (void)rot_a; (void)qb; (void)kb; (void)rb; (void)rot_b; (void)v_rel;
     (void)kappa; (void)warm; (void)max_iter; (void)tol; (void)hull_tol; (void)out; (void)grad;
     (void)hull_a; (void)hull_b;
-    return @MODEL_UPPER@_DP3D_MISSING;
+    return DPCBF_MISSING;
 }
 
 #endif
 
-int @MODEL@_dp3d_call(const @MODEL@_dp3d_args *a) {
+int DP_SYM(dp3d_call)(const DP_SYM(dp3d_args) *a) {
     const double *x = a->state;
-    return @MODEL@_dp3d_alpha(a->qa, a->ka, x, x + 3, a->qb, a->kb, x + 12, x + 15, x + 24, a->kappa, a->warm,
-                              a->max_iter, a->tol, a->hull_tol, a->out, a->grad, a->hull_a, a->hull_b);
+    return dp3d_alpha(a->qa, a->ka, x, x + 3, a->qb, a->kb, x + 12, x + 15, x + 24, a->kappa, a->warm,
+                      a->max_iter, a->tol, a->hull_tol, a->out, a->grad, a->hull_a, a->hull_b);
 }
-
-int @MODEL@_dp3d_args_size(void) { return (int)sizeof(@MODEL@_dp3d_args); }

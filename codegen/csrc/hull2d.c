@@ -38,18 +38,18 @@ static int first_weak(const double *p, const int *h, int m, double rel_tol, doub
         double l0 = dist(p, o, a), l1 = dist(p, a, b);
         if (l0 <= rel_tol * diag || cross3(p, o, a, b) <= rel_tol * l0 * l1) return k;
     }
-    return -1;
+    return DPCBF_HULL2D_BAD_COUNT;
 }
 
-int @MODEL@_hull2d(const double *pts, int n, double rel_tol, int *idx_out) {
-    int order[@MODEL_UPPER@_HULL2D_MAX];
-    int lower[@MODEL_UPPER@_HULL2D_MAX];
-    int upper[@MODEL_UPPER@_HULL2D_MAX];
-    if (n < 1 || n > @MODEL_UPPER@_HULL2D_MAX) return -1;
+int DP_SYM(hull2d)(const double *pts, int n, double rel_tol, int *idx_out) {
+    int order[DP_HULL2D_MAX];
+    int lower[DP_HULL2D_MAX];
+    int upper[DP_HULL2D_MAX];
+    if (n < 1 || n > DP_HULL2D_MAX) return DPCBF_HULL2D_BAD_COUNT;
     double xmin = pts[0], xmax = pts[0], ymin = pts[1], ymax = pts[1];
     for (int i = 0; i < n; ++i) {
         double x = pts[2 * i], y = pts[2 * i + 1];
-        if (!isfinite(x) || !isfinite(y)) return -2;
+        if (!isfinite(x) || !isfinite(y)) return DPCBF_HULL2D_NONFINITE;
         xmin = x < xmin ? x : xmin;
         xmax = x > xmax ? x : xmax;
         ymin = y < ymin ? y : ymin;

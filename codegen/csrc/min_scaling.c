@@ -14,22 +14,19 @@
  */
 #include <math.h>
 #include <string.h>
-#ifdef MS_TRACE
-#include <stdio.h>
-#endif
 
-#include "@MODEL@_config.h"
-#include "@MODEL@_funcs.h"
+#include "common.h"
 #include "min_scaling.h"
 #include "shapes.h"
 
 #ifndef M_PI
 #define M_PI 3.14159265358979323846
 #endif
-#define NMAX @MODEL_UPPER@_N_MAX
+#define NMAX DP_N_MAX
 #define LAM_EPS 1e-12
 
-typedef int (*cfun)(const casadi_real **, casadi_real **, casadi_int *, casadi_real *, int);
+typedef dp_cfun cfun;
+#define finite_all dp_all_finite
 
 typedef struct {
     cfun merit, kkt, sens, env;
@@ -37,30 +34,20 @@ typedef struct {
     double kappa;
     double ell; /* length scale of the pair [m], for unit-consistent residuals */
     const double *prepa, *prepb; /* per-solve constants (half-planes, centroid), see poly_prep */
-    const casadi_real *arg[@MODEL_UPPER@_WORK_ARG + 1];
-    casadi_real *res[@MODEL_UPPER@_WORK_RES + 1];
-    casadi_int iw[@MODEL_UPPER@_WORK_IW + 1];
-    casadi_real w[@MODEL_UPPER@_WORK_W + 1];
 } Ctx;
 
 typedef struct { double fa, fb, ga[2], gb[2], r[3], j[9]; } KktEval;
 
-static int finite_all(const double *x, int n) {
-    for (int i = 0; i < n; ++i) if (!isfinite(x[i])) return 0;
-    return 1;
-}
-
 static void eval_merit(Ctx *c, const double *z, double *fa, double *fb) {
-    c->arg[0] = z; c->arg[1] = c->prepa; c->arg[2] = c->prepb; c->arg[3] = &c->kappa;
-    c->res[0] = fa; c->res[1] = fb;
-    c->merit(c->arg, c->res, c->iw, c->w, 0);
+    const double *in[] = {z, c->prepa, c->prepb, &c->kappa};
+    double *out[] = {fa, fb};
+    DP_CALL(c->merit, in, out);
 }
 
 static void eval_kkt(Ctx *c, const double *z, double lam, KktEval *e) {
-    c->arg[0] = z; c->arg[1] = &lam; c->arg[2] = c->prepa; c->arg[3] = c->prepb; c->arg[4] = &c->kappa;
-    c->res[0] = e->r; c->res[1] = e->j; c->res[2] = &e->fa; c->res[3] = &e->fb; c->res[4] = e->ga;
-    c->res[5] = e->gb;
-    c->kkt(c->arg, c->res, c->iw, c->w, 0);
+    const double *in[] = {z, &lam, c->prepa, c->prepb, &c->kappa};
+    double *out[] = {e->r, e->j, &e->fa, &e->fb, e->ga, e->gb};
+    DP_CALL(c->kkt, in, out);
 }
 
 static double kkt_norm(const Ctx *c, const KktEval *e) {
@@ -115,23 +102,19 @@ static int converged(const Ctx *c, const KktEval *e, double lam, double tol) {
 /* Safeguarded Newton from (z, lam). Returns status; iterations added to *iters. */
 static int newton(Ctx *c, double z[2], double *lam, int max_iter, double tol, int *iters, KktEval *e) {
     eval_kkt(c, z, *lam, e);
-    if (!finite_all(e->r, 3) || !finite_all(e->j, 9)) return @MODEL_UPPER@_MS_NONFINITE;
+    if (!finite_all(e->r, 3) || !finite_all(e->j, 9)) return DPCBF_NON_FINITE;
     for (int it = 0; it < max_iter; ++it) {
-        if (converged(c, e, *lam, tol)) return @MODEL_UPPER@_MS_OK;
+        if (converged(c, e, *lam, tol)) return DPCBF_OK;
         ++*iters;
         double dz[2], dl;
         double pred = newton_step(c, e, dz, &dl);
-        if (!isfinite(dz[0]) || !isfinite(dz[1]) || !isfinite(dl)) return @MODEL_UPPER@_MS_NONFINITE;
+        if (!isfinite(dz[0]) || !isfinite(dz[1]) || !isfinite(dl)) return DPCBF_NON_FINITE;
         /* The Newton step is below roundoff: the residual is at its floating-point floor. Accept if that
          * floor is small (it is ~1e-13 for well-scaled input), otherwise report failure. */
         if (hypot(dz[0], dz[1]) <= 1e-14 * (fabs(z[0]) + fabs(z[1]) + c->ell) && fabs(dl) <= 1e-13)
-            return kkt_norm(c, e) <= 1e-7 * fmax(1.0, fmax(e->fa, e->fb)) ? @MODEL_UPPER@_MS_OK
-                                                                          : @MODEL_UPPER@_MS_LINE_SEARCH;
+            return kkt_norm(c, e) <= 1e-7 * fmax(1.0, fmax(e->fa, e->fb)) ? DPCBF_OK
+                                                                          : DPCBF_LINE_SEARCH_FAILED;
         double phi0 = fmax(e->fa, e->fb), res0 = kkt_norm(c, e);
-#ifdef MS_TRACE
-        fprintf(stderr, "it %d z=(%.6g,%.6g) lam=%.6g fa=%.10g fb=%.10g res=%.3e dz=(%.3g,%.3g) dl=%.3g pred=%.3e\n",
-                it, z[0], z[1], *lam, e->fa, e->fb, res0, dz[0], dz[1], dl, pred);
-#endif
         /* full step, judged by the KKT residual or the merit */
         double zt[2] = {z[0] + dz[0], z[1] + dz[1]};
         double lt = clamp_lam(*lam + dl);
@@ -149,14 +132,14 @@ static int newton(Ctx *c, double z[2], double *lam, int max_iter, double tol, in
                 eval_merit(c, zt, &fa, &fb);
                 if (isfinite(fa) && isfinite(fb) && fmax(fa, fb) <= phi0 - 1e-4 * t * pred) found = 1;
             }
-            if (!found) return @MODEL_UPPER@_MS_LINE_SEARCH;
+            if (!found) return DPCBF_LINE_SEARCH_FAILED;
             lt = clamp_lam(*lam + t * dl);
             eval_kkt(c, zt, lt, &et);
-            if (!finite_all(et.r, 3) || !finite_all(et.j, 9)) return @MODEL_UPPER@_MS_NONFINITE;
+            if (!finite_all(et.r, 3) || !finite_all(et.j, 9)) return DPCBF_NON_FINITE;
         }
         z[0] = zt[0]; z[1] = zt[1]; *lam = lt; *e = et;
     }
-    return converged(c, e, *lam, tol) ? @MODEL_UPPER@_MS_OK : @MODEL_UPPER@_MS_MAX_ITER;
+    return converged(c, e, *lam, tol) ? DPCBF_OK : DPCBF_MAX_ITER;
 }
 
 /* Cold start: F_A = F_B on the segment between the centres, λ by least squares. */
@@ -227,10 +210,10 @@ static int dual_solve(Ctx *c, const double ca[2], const double cb[2], double z[2
     double lo = 0.0, hi = 1.0;
     if (!inner_min(c, LAM_EPS, zl, &e)) return 0;
     double glo = e.fa - e.fb;
-    if (glo <= 0) { z[0] = zl[0]; z[1] = zl[1]; *lam = LAM_EPS; *flags |= @MODEL_UPPER@_FLAG_BOUNDARY; return 1; }
+    if (glo <= 0) { z[0] = zl[0]; z[1] = zl[1]; *lam = LAM_EPS; *flags |= DPCBF_FLAG_BOUNDARY; return 1; }
     if (!inner_min(c, 1 - LAM_EPS, zh, &e)) return 0;
     double ghi = e.fa - e.fb;
-    if (ghi >= 0) { z[0] = zh[0]; z[1] = zh[1]; *lam = 1 - LAM_EPS; *flags |= @MODEL_UPPER@_FLAG_BOUNDARY; return 1; }
+    if (ghi >= 0) { z[0] = zh[0]; z[1] = zh[1]; *lam = 1 - LAM_EPS; *flags |= DPCBF_FLAG_BOUNDARY; return 1; }
     double zm[2] = {0.5 * (zl[0] + zh[0]), 0.5 * (zl[1] + zh[1])};
     for (int it = 0; it < 200 && hi - lo > 1e-15; ++it) {
         double m = 0.5 * (lo + hi);
@@ -251,18 +234,18 @@ static int solve(Ctx *c, const double ca[2], const double cb[2], const double *w
     int iters = 0, flags = 0, st = -1;
     if (warm && finite_all(warm, 3) && warm[2] > 0 && warm[2] < 1) {
         z[0] = warm[0]; z[1] = warm[1]; lam = warm[2];
-        flags |= @MODEL_UPPER@_FLAG_WARM;
+        flags |= DPCBF_FLAG_WARM;
         st = newton(c, z, &lam, max_iter, tol, &iters, e);
-        if (st != 0) flags |= @MODEL_UPPER@_FLAG_COLD_RESTART;
+        if (st != 0) flags |= DPCBF_FLAG_COLD_RESTART;
     }
     if (st != 0) {
         cold_start(c, ca, cb, z, &lam);
         st = newton(c, z, &lam, max_iter, tol, &iters, e);
     }
     if (st != 0) {
-        flags |= @MODEL_UPPER@_FLAG_DUAL_FALLBACK;
+        flags |= DPCBF_FLAG_DUAL_FALLBACK;
         if (dual_solve(c, ca, cb, z, &lam, &flags)) {
-            if (flags & @MODEL_UPPER@_FLAG_BOUNDARY) {
+            if (flags & DPCBF_FLAG_BOUNDARY) {
                 eval_kkt(c, z, lam, e);
                 st = 0;
             } else {
@@ -273,7 +256,7 @@ static int solve(Ctx *c, const double ca[2], const double cb[2], const double *w
     out[0] = fmax(e->fa, e->fb);
     out[1] = z[0]; out[2] = z[1]; out[3] = lam;
     out[4] = iters; out[5] = kkt_norm(c, e); out[6] = flags;
-    if (st == 0 && !(isfinite(out[0]) && isfinite(z[0]) && isfinite(z[1]))) st = @MODEL_UPPER@_MS_NONFINITE;
+    if (st == 0 && !(isfinite(out[0]) && isfinite(z[0]) && isfinite(z[1]))) st = DPCBF_NON_FINITE;
     return st;
 }
 
@@ -281,24 +264,18 @@ static void eval_sens(Ctx *c, const double *out, double *ga, double *gb, double 
                       int want_dz, int kkt_alpha) {
     double z[2] = {out[1], out[2]}, lam = out[3], dla[2 * NMAX + 5], dlb[2 * NMAX + 5];
     double ka[2 * NMAX + 5], kb[2 * NMAX + 5];
-    c->arg[0] = z; c->arg[1] = &lam; c->arg[2] = c->tha; c->arg[3] = c->auxa; c->arg[4] = c->thb;
-    c->arg[5] = c->auxb; c->arg[6] = &c->kappa;
+    const double *in[] = {z, &lam, c->tha, c->auxa, c->thb, c->auxb, &c->kappa};
     if (want_dz || kkt_alpha) {
-        c->res[0] = kkt_alpha ? ga : ka; c->res[1] = kkt_alpha ? gb : kb;
-        c->res[2] = dza; c->res[3] = dzb; c->res[4] = dla; c->res[5] = dlb;
-        c->sens(c->arg, c->res, c->iw, c->w, 0);
+        double *res[] = {kkt_alpha ? ga : ka, kkt_alpha ? gb : kb, dza, dzb, dla, dlb};
+        DP_CALL(c->sens, in, res);
     }
     if (!kkt_alpha) {
-        c->res[0] = ga; c->res[1] = gb;
-        c->env(c->arg, c->res, c->iw, c->w, 0);
+        double *res[] = {ga, gb};
+        DP_CALL(c->env, in, res);
     }
 }
 
 static const double ELL_AUX = 0.0;
-
-#define CHECK_WORK(f) do { casadi_int a_, r_, i_, w_; f##_work(&a_, &r_, &i_, &w_); \
-    if (a_ > @MODEL_UPPER@_WORK_ARG + 1 || r_ > @MODEL_UPPER@_WORK_RES + 1 || i_ > @MODEL_UPPER@_WORK_IW + 1 || \
-        w_ > @MODEL_UPPER@_WORK_W + 1) return @MODEL_UPPER@_MS_WORKSPACE; } while (0)
 
 static const double *local_warm(const double *warm, const double o[2], double buf[3]) {
     if (!warm) return NULL;
@@ -310,59 +287,56 @@ static double pair_scale(const double *ca, const double *cb, double ra, double r
     return hypot(cb[0] - ca[0], cb[1] - ca[1]) + ra + rb;
 }
 
-int @MODEL@_min_scaling_pp(const double *va, int na, const double *vb, int nb, double kappa,
+int DP_SYM(min_scaling_pp)(const double *va, int na, const double *vb, int nb, double kappa,
                            const double *warm, int max_iter, double tol, double *out,
                            double *grad_a, double *grad_b, double *dz_a, double *dz_b) {
-    if (!(kappa > 0) || !isfinite(kappa)) return @MODEL_UPPER@_MS_BAD_KAPPA;
-    CHECK_WORK(@MODEL@_pp_kkt); CHECK_WORK(@MODEL@_pp_sens); CHECK_WORK(@MODEL@_pp_merit);
-    CHECK_WORK(@MODEL@_poly_prep); CHECK_WORK(@MODEL@_pp_envelope);
-    @MODEL@_poly pa, pb;
+    if (!(kappa > 0) || !isfinite(kappa)) return DPCBF_BAD_KAPPA;
+    DP_SYM(poly) pa, pb;
     int code;
-    if ((code = @MODEL@_prep_polygon(va, na, &pa))) return -10 - code;
-    if ((code = @MODEL@_prep_polygon(vb, nb, &pb))) return -20 - code;
+    if ((code = DP_SYM(prep_polygon)(va, na, &pa))) return -10 - code;
+    if ((code = DP_SYM(prep_polygon)(vb, nb, &pb))) return -20 - code;
     double o[2] = {0.5 * (pa.center[0] + pb.center[0]), 0.5 * (pa.center[1] + pb.center[1])}, wb[3];
-    @MODEL@_shift_poly(&pa, o); @MODEL@_shift_poly(&pb, o);
-    double prepa[@MODEL_UPPER@_NPREP], prepb[@MODEL_UPPER@_NPREP];
-    @MODEL@_poly_constants(&pa, prepa); @MODEL@_poly_constants(&pb, prepb);
-    Ctx c = {@MODEL@_pp_merit, @MODEL@_pp_kkt, @MODEL@_pp_sens, @MODEL@_pp_envelope,
-             pa.th, pa.mask, pb.th, pb.mask, kappa, pair_scale(pa.center, pb.center, pa.radius, pb.radius),
-             prepa, prepb};
+    DP_SYM(shift_poly)(&pa, o); DP_SYM(shift_poly)(&pb, o);
+    double prepa[DP_NPREP], prepb[DP_NPREP];
+    DP_SYM(poly_constants)(&pa, prepa); DP_SYM(poly_constants)(&pb, prepb);
+    Ctx c = {.merit = DP_SYM(pp_merit), .kkt = DP_SYM(pp_kkt), .sens = DP_SYM(pp_sens), .env = DP_SYM(pp_envelope),
+             .tha = pa.th, .auxa = pa.mask, .thb = pb.th, .auxb = pb.mask, .kappa = kappa,
+             .ell = pair_scale(pa.center, pb.center, pa.radius, pb.radius), .prepa = prepa, .prepb = prepb};
     KktEval e;
     int st = solve(&c, pa.center, pb.center, local_warm(warm, o, wb), max_iter, tol, out, &e);
     if (st == 0 && (grad_a || grad_b || dz_a || dz_b)) {
         double ga[2 * NMAX], gb[2 * NMAX], dza[4 * NMAX], dzb[4 * NMAX];
         eval_sens(&c, out, ga, gb, dza, dzb, dz_a || dz_b, 0);
-        @MODEL@_fold_poly(&pa, ga, dza, grad_a, dz_a);
-        @MODEL@_fold_poly(&pb, gb, dzb, grad_b, dz_b);
+        DP_SYM(fold_poly)(&pa, ga, dza, grad_a, dz_a);
+        DP_SYM(fold_poly)(&pb, gb, dzb, grad_b, dz_b);
     }
     out[1] += o[0]; out[2] += o[1];
     return st;
 }
 
-int @MODEL@_min_scaling_pe(const double *va, int na, const double *ell_b, double kappa,
+int DP_SYM(min_scaling_pe)(const double *va, int na, const double *ell_b, double kappa,
                            const double *warm, int max_iter, double tol, double *out,
                            double *grad_a, double *grad_b, double *dz_a, double *dz_b) {
-    if (!(kappa > 0) || !isfinite(kappa)) return @MODEL_UPPER@_MS_BAD_KAPPA;
-    CHECK_WORK(@MODEL@_pe_kkt); CHECK_WORK(@MODEL@_pe_sens); CHECK_WORK(@MODEL@_pe_merit);
-    CHECK_WORK(@MODEL@_poly_prep); CHECK_WORK(@MODEL@_pe_envelope);
-    @MODEL@_poly pa;
+    if (!(kappa > 0) || !isfinite(kappa)) return DPCBF_BAD_KAPPA;
+    DP_SYM(poly) pa;
     double cb[2], rb;
     int code;
-    if ((code = @MODEL@_prep_polygon(va, na, &pa))) return -10 - code;
-    if ((code = @MODEL@_prep_ellipse(ell_b, cb, &rb))) return -20 - code;
+    if ((code = DP_SYM(prep_polygon)(va, na, &pa))) return -10 - code;
+    if ((code = DP_SYM(prep_ellipse)(ell_b, cb, &rb))) return -20 - code;
     double o[2] = {0.5 * (pa.center[0] + cb[0]), 0.5 * (pa.center[1] + cb[1])}, wb[3], eb[5];
-    @MODEL@_shift_poly(&pa, o);
+    DP_SYM(shift_poly)(&pa, o);
     memcpy(eb, ell_b, sizeof eb); eb[0] -= o[0]; eb[1] -= o[1]; cb[0] -= o[0]; cb[1] -= o[1];
-    double prepa[@MODEL_UPPER@_NPREP];
-    @MODEL@_poly_constants(&pa, prepa);
-    Ctx c = {@MODEL@_pe_merit, @MODEL@_pe_kkt, @MODEL@_pe_sens, @MODEL@_pe_envelope,
-             pa.th, pa.mask, eb, &ELL_AUX, kappa, pair_scale(pa.center, cb, pa.radius, rb), prepa, eb};
+    double prepa[DP_NPREP];
+    DP_SYM(poly_constants)(&pa, prepa);
+    Ctx c = {.merit = DP_SYM(pe_merit), .kkt = DP_SYM(pe_kkt), .sens = DP_SYM(pe_sens), .env = DP_SYM(pe_envelope),
+             .tha = pa.th, .auxa = pa.mask, .thb = eb, .auxb = &ELL_AUX, .kappa = kappa,
+             .ell = pair_scale(pa.center, cb, pa.radius, rb), .prepa = prepa, .prepb = eb};
     KktEval e;
     int st = solve(&c, pa.center, cb, local_warm(warm, o, wb), max_iter, tol, out, &e);
     if (st == 0 && (grad_a || grad_b || dz_a || dz_b)) {
         double ga[2 * NMAX], gb[5], dza[4 * NMAX], dzb[10];
         eval_sens(&c, out, ga, gb, dza, dzb, dz_a || dz_b, 0);
-        @MODEL@_fold_poly(&pa, ga, dza, grad_a, dz_a);
+        DP_SYM(fold_poly)(&pa, ga, dza, grad_a, dz_a);
         for (int k = 0; k < 5; ++k) {
             if (grad_b) grad_b[k] = gb[k];
             if (dz_b) { dz_b[k] = dzb[2 * k]; dz_b[5 + k] = dzb[2 * k + 1]; }
@@ -372,21 +346,21 @@ int @MODEL@_min_scaling_pe(const double *va, int na, const double *ell_b, double
     return st;
 }
 
-int @MODEL@_min_scaling_ee(const double *ell_a, const double *ell_b, double kappa,
+int DP_SYM(min_scaling_ee)(const double *ell_a, const double *ell_b, double kappa,
                            const double *warm, int max_iter, double tol, double *out,
                            double *grad_a, double *grad_b, double *dz_a, double *dz_b) {
-    CHECK_WORK(@MODEL@_ee_kkt); CHECK_WORK(@MODEL@_ee_sens); CHECK_WORK(@MODEL@_ee_merit);
     double ca[2], cb[2], ra, rb;
     int code;
-    if ((code = @MODEL@_prep_ellipse(ell_a, ca, &ra))) return -10 - code;
-    if ((code = @MODEL@_prep_ellipse(ell_b, cb, &rb))) return -20 - code;
+    if ((code = DP_SYM(prep_ellipse)(ell_a, ca, &ra))) return -10 - code;
+    if ((code = DP_SYM(prep_ellipse)(ell_b, cb, &rb))) return -20 - code;
     if (!isfinite(kappa)) kappa = 1.0; /* unused by ellipses */
     double o[2] = {0.5 * (ca[0] + cb[0]), 0.5 * (ca[1] + cb[1])}, wb[3], ea[5], eb[5];
     memcpy(ea, ell_a, sizeof ea); memcpy(eb, ell_b, sizeof eb);
     ea[0] -= o[0]; ea[1] -= o[1]; eb[0] -= o[0]; eb[1] -= o[1];
     ca[0] -= o[0]; ca[1] -= o[1]; cb[0] -= o[0]; cb[1] -= o[1];
-    Ctx c = {@MODEL@_ee_merit, @MODEL@_ee_kkt, @MODEL@_ee_sens, @MODEL@_ee_envelope,
-             ea, &ELL_AUX, eb, &ELL_AUX, kappa, pair_scale(ca, cb, ra, rb), ea, eb};
+    Ctx c = {.merit = DP_SYM(ee_merit), .kkt = DP_SYM(ee_kkt), .sens = DP_SYM(ee_sens), .env = DP_SYM(ee_envelope),
+             .tha = ea, .auxa = &ELL_AUX, .thb = eb, .auxb = &ELL_AUX, .kappa = kappa,
+             .ell = pair_scale(ca, cb, ra, rb), .prepa = ea, .prepb = eb};
     KktEval e;
     int st = solve(&c, ca, cb, local_warm(warm, o, wb), max_iter, tol, out, &e);
     if (st == 0 && (grad_a || grad_b || dz_a || dz_b)) {
@@ -403,13 +377,13 @@ int @MODEL@_min_scaling_ee(const double *ell_a, const double *ell_b, double kapp
     return st;
 }
 
-int @MODEL@_min_scaling_pp_batch(int n_pairs, const double *va, const int *na, int stride_a,
+int DP_SYM(min_scaling_pp_batch)(int n_pairs, const double *va, const int *na, int stride_a,
                                  const double *vb, const int *nb, int stride_b, double kappa,
                                  int max_iter, double tol, double *out, int *status,
                                  double *grad_a, double *grad_b) {
     int n_fail = 0;
     for (int i = 0; i < n_pairs; ++i) {
-        status[i] = @MODEL@_min_scaling_pp(va + (long)i * stride_a, na[i], vb + (long)i * stride_b, nb[i], kappa,
+        status[i] = DP_SYM(min_scaling_pp)(va + (long)i * stride_a, na[i], vb + (long)i * stride_b, nb[i], kappa,
                                            NULL, max_iter, tol, out + 7L * i,
                                            grad_a ? grad_a + (long)i * stride_a : NULL,
                                            grad_b ? grad_b + (long)i * stride_b : NULL, NULL, NULL);
@@ -418,29 +392,27 @@ int @MODEL@_min_scaling_pp_batch(int n_pairs, const double *va, const int *na, i
     return n_fail;
 }
 
-int @MODEL@_min_scaling_pp_kkt_sensitivity(const double *va, int na, const double *vb, int nb, double kappa,
+int DP_SYM(min_scaling_pp_kkt_sensitivity)(const double *va, int na, const double *vb, int nb, double kappa,
                                            const double *zl, double *grad_a, double *grad_b,
                                            double *dz_a, double *dz_b) {
-    CHECK_WORK(@MODEL@_pp_sens);
-    @MODEL@_poly pa, pb;
+    DP_SYM(poly) pa, pb;
     int code;
-    if ((code = @MODEL@_prep_polygon(va, na, &pa))) return -10 - code;
-    if ((code = @MODEL@_prep_polygon(vb, nb, &pb))) return -20 - code;
+    if ((code = DP_SYM(prep_polygon)(va, na, &pa))) return -10 - code;
+    if ((code = DP_SYM(prep_polygon)(vb, nb, &pb))) return -20 - code;
     double o[2] = {0.5 * (pa.center[0] + pb.center[0]), 0.5 * (pa.center[1] + pb.center[1])};
-    @MODEL@_shift_poly(&pa, o); @MODEL@_shift_poly(&pb, o);
-    Ctx c = {@MODEL@_pp_merit, @MODEL@_pp_kkt, @MODEL@_pp_sens, @MODEL@_pp_envelope,
-             pa.th, pa.mask, pb.th, pb.mask, kappa, 1.0, NULL, NULL};
+    DP_SYM(shift_poly)(&pa, o); DP_SYM(shift_poly)(&pb, o);
+    Ctx c = {.merit = DP_SYM(pp_merit), .kkt = DP_SYM(pp_kkt), .sens = DP_SYM(pp_sens), .env = DP_SYM(pp_envelope),
+             .tha = pa.th, .auxa = pa.mask, .thb = pb.th, .auxb = pb.mask, .kappa = kappa, .ell = 1.0};
     double out[4] = {0, zl[0] - o[0], zl[1] - o[1], zl[2]};
     double ga[2 * NMAX], gb[2 * NMAX], dza[4 * NMAX], dzb[4 * NMAX];
     eval_sens(&c, out, ga, gb, dza, dzb, 1, 1);
-    @MODEL@_fold_poly(&pa, ga, dza, grad_a, dz_a);
-    @MODEL@_fold_poly(&pb, gb, dzb, grad_b, dz_b);
+    DP_SYM(fold_poly)(&pa, ga, dza, grad_a, dz_a);
+    DP_SYM(fold_poly)(&pb, gb, dzb, grad_b, dz_b);
     return 0;
 }
 
-int @MODEL@_min_scaling_pp_call(const @MODEL@_ms_args *a) {
-    return @MODEL@_min_scaling_pp(a->va, a->na, a->vb, a->nb, a->kappa, a->warm, a->max_iter, a->tol, a->out,
-                                  a->grad_a, a->grad_b, a->dz_a, a->dz_b);
+/* ms_result is packed doubles (checked at compile time in the contract header): it is the double[7] out. */
+int DP_SYM(min_scaling_pp_call)(const DP_SYM(ms_args) *a) {
+    return DP_SYM(min_scaling_pp)(a->va, a->na, a->vb, a->nb, a->kappa, a->warm, a->max_iter, a->tol,
+                                  (double *)a->out, a->grad_a, a->grad_b, a->dz_a, a->dz_b);
 }
-
-int @MODEL@_ms_args_size(void) { return (int)sizeof(@MODEL@_ms_args); }

@@ -1,68 +1,22 @@
 /* Minimum scaling factor α* between two convex shapes (paper problem 8) and its sensitivity (eqs. 11–13).
+ * Declarations, structs, status codes and flags: <model>_contract.h, generated from codegen/contract.py.
  *
- * Polygons are (n, 2) row-major vertex arrays, 3 <= n <= @MODEL_UPPER@_N_MAX, counter-clockwise or clockwise
+ * Polygons are (n, 2) row-major vertex arrays, 3 <= n <= DP_N_MAX, counter-clockwise or clockwise
  * (clockwise input is reordered internally; gradients come back in the caller's order). Ellipses are
  * (c_x, c_y, P_11, P_12, P_22) with F(z) = (z - c)^T P (z - c).
  *
- * out (7 doubles): alpha, z_x, z_y, lambda_A, iterations, kkt_residual, flags.
+ * out: a <model>_ms_result written as double[7] (alpha, z_x, z_y, lambda_A, iterations, kkt_residual, flags).
  * grad_a/grad_b: d(alpha)/d(theta) in the layout of the input (NULL to skip). dz_a/dz_b: dz/d(theta) as (2, n_theta)
  * row-major (NULL to skip). warm: (z_x, z_y, lambda_A) from a previous call, or NULL.
- * Return: 0 converged; > 0 solver failure (see codes); < 0 invalid input: -10-code for A, -20-code for B.
+ * Return: DPCBF_OK; > 0 solver failure; DPCBF_BAD_KAPPA; DPCBF_SHAPE_A - code or DPCBF_SHAPE_B - code.
+ * min_scaling_pp_batch: vertices of pair i at va + i*stride_a (stride in doubles); returns the failure count.
+ * min_scaling_pp_kkt_sensitivity: the gradients from the KKT system (eqs. 11–13) at a given
+ * zl = (z_x, z_y, λ) instead of the envelope form the solver returns: for tests.
+ * check_polygon: validate a polygon as the solver does: 0 if valid, else a DPCBF_SHAPE code.
  */
-#ifndef @MODEL_UPPER@_MIN_SCALING_H
-#define @MODEL_UPPER@_MIN_SCALING_H
+#ifndef DPCBF_MIN_SCALING_H
+#define DPCBF_MIN_SCALING_H
 
-#define @MODEL_UPPER@_MS_OK 0
-#define @MODEL_UPPER@_MS_MAX_ITER 1
-#define @MODEL_UPPER@_MS_LINE_SEARCH 2
-#define @MODEL_UPPER@_MS_NONFINITE 3
-#define @MODEL_UPPER@_MS_WORKSPACE 4
-#define @MODEL_UPPER@_MS_BAD_KAPPA (-1)
-
-/* Shape input codes (combined as -10-code for A, -20-code for B). */
-#define @MODEL_UPPER@_SHAPE_TOO_FEW 1
-#define @MODEL_UPPER@_SHAPE_TOO_MANY 2
-#define @MODEL_UPPER@_SHAPE_NONFINITE 3
-#define @MODEL_UPPER@_SHAPE_DEGENERATE 4
-#define @MODEL_UPPER@_SHAPE_NONCONVEX 5
-#define @MODEL_UPPER@_SHAPE_NOT_PD 6
-
-/* flags bits */
-#define @MODEL_UPPER@_FLAG_WARM 1
-#define @MODEL_UPPER@_FLAG_COLD_RESTART 2
-#define @MODEL_UPPER@_FLAG_DUAL_FALLBACK 4
-#define @MODEL_UPPER@_FLAG_BOUNDARY 8
-
-int @MODEL@_min_scaling_pp(const double *va, int na, const double *vb, int nb, double kappa,
-                           const double *warm, int max_iter, double tol, double *out,
-                           double *grad_a, double *grad_b, double *dz_a, double *dz_b);
-int @MODEL@_min_scaling_pe(const double *va, int na, const double *ell_b, double kappa,
-                           const double *warm, int max_iter, double tol, double *out,
-                           double *grad_a, double *grad_b, double *dz_a, double *dz_b);
-int @MODEL@_min_scaling_ee(const double *ell_a, const double *ell_b, double kappa,
-                           const double *warm, int max_iter, double tol, double *out,
-                           double *grad_a, double *grad_b, double *dz_a, double *dz_b);
-/* The same as min_scaling_pp with all arguments in one struct: one pointer to marshal from Python. */
-typedef struct {
-    const double *va, *vb, *warm;
-    double *out, *grad_a, *grad_b, *dz_a, *dz_b;
-    double kappa, tol;
-    int na, nb, max_iter;
-} @MODEL@_ms_args;
-int @MODEL@_min_scaling_pp_call(const @MODEL@_ms_args *a);
-int @MODEL@_ms_args_size(void);
-
-/* Many polygon pairs in one call: vertices of pair i at va + i*stride_a (stride in doubles). */
-int @MODEL@_min_scaling_pp_batch(int n_pairs, const double *va, const int *na, int stride_a,
-                                 const double *vb, const int *nb, int stride_b, double kappa,
-                                 int max_iter, double tol, double *out, int *status,
-                                 double *grad_a, double *grad_b);
-/* The gradients main entry points return come from the envelope form λ ∂F_A/∂θ + (1 − λ) ∂F_B/∂θ.
- * This evaluates the KKT-system form instead (eqs. 11–13) at a given zl = (z_x, z_y, λ): for tests. */
-int @MODEL@_min_scaling_pp_kkt_sensitivity(const double *va, int na, const double *vb, int nb, double kappa,
-                                           const double *zl, double *grad_a, double *grad_b,
-                                           double *dz_a, double *dz_b);
-/* Validate a polygon as the solver does: 0 if valid, else a SHAPE code. */
-int @MODEL@_check_polygon(const double *v, int n);
+#include "common.h"
 
 #endif

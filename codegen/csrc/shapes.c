@@ -4,57 +4,49 @@
 #include <math.h>
 #include <string.h>
 
-#include "@MODEL@_config.h"
-#include "@MODEL@_funcs.h"
 #include "min_scaling.h"
 #include "shapes.h"
 
 #ifndef M_PI
 #define M_PI 3.14159265358979323846
 #endif
-#define NMAX @MODEL_UPPER@_N_MAX
+#define NMAX DP_N_MAX
 
-static int finite_all(const double *x, int n) {
-    for (int i = 0; i < n; ++i) if (!isfinite(x[i])) return 0;
-    return 1;
-}
-
-
-int @MODEL@_check_polygon(const double *v, int n) {
-    if (n < 3) return @MODEL_UPPER@_SHAPE_TOO_FEW;
-    if (n > NMAX) return @MODEL_UPPER@_SHAPE_TOO_MANY;
-    if (!finite_all(v, 2 * n)) return @MODEL_UPPER@_SHAPE_NONFINITE;
+int DP_SYM(check_polygon)(const double *v, int n) {
+    if (n < 3) return DPCBF_SHAPE_TOO_FEW;
+    if (n > NMAX) return DPCBF_SHAPE_TOO_MANY;
+    if (!dp_all_finite(v, 2 * n)) return DPCBF_SHAPE_NONFINITE;
     double xmin = v[0], xmax = v[0], ymin = v[1], ymax = v[1];
     for (int i = 1; i < n; ++i) {
         xmin = fmin(xmin, v[2 * i]); xmax = fmax(xmax, v[2 * i]);
         ymin = fmin(ymin, v[2 * i + 1]); ymax = fmax(ymax, v[2 * i + 1]);
     }
     double L = hypot(xmax - xmin, ymax - ymin);
-    if (!(L > 0)) return @MODEL_UPPER@_SHAPE_DEGENERATE;
+    if (!(L > 0)) return DPCBF_SHAPE_DEGENERATE;
     double area2 = 0;
     for (int i = 0; i < n; ++i) {
         int j = (i + 1) % n;
         area2 += (v[2 * i] - v[0]) * (v[2 * j + 1] - v[1]) - (v[2 * j] - v[0]) * (v[2 * i + 1] - v[1]);
     }
-    if (fabs(area2) <= 1e-12 * L * L) return @MODEL_UPPER@_SHAPE_DEGENERATE;
+    if (fabs(area2) <= 1e-12 * L * L) return DPCBF_SHAPE_DEGENERATE;
     double sgn = area2 > 0 ? 1.0 : -1.0, turning = 0;
     for (int i = 0; i < n; ++i) {
         int h = (i + n - 1) % n, j = (i + 1) % n;
         double e0x = v[2 * i] - v[2 * h], e0y = v[2 * i + 1] - v[2 * h + 1];
         double e1x = v[2 * j] - v[2 * i], e1y = v[2 * j + 1] - v[2 * i + 1];
         double l0 = hypot(e0x, e0y), l1 = hypot(e1x, e1y);
-        if (l0 <= 1e-9 * L || l1 <= 1e-9 * L) return @MODEL_UPPER@_SHAPE_DEGENERATE; /* duplicate */
+        if (l0 <= 1e-9 * L || l1 <= 1e-9 * L) return DPCBF_SHAPE_DEGENERATE; /* duplicate */
         double cr = sgn * (e0x * e1y - e0y * e1x), dt = e0x * e1x + e0y * e1y;
-        if (fabs(cr) <= 1e-9 * l0 * l1) return dt > 0 ? @MODEL_UPPER@_SHAPE_DEGENERATE : @MODEL_UPPER@_SHAPE_NONCONVEX;
-        if (cr < 0) return @MODEL_UPPER@_SHAPE_NONCONVEX;
+        if (fabs(cr) <= 1e-9 * l0 * l1) return dt > 0 ? DPCBF_SHAPE_DEGENERATE : DPCBF_SHAPE_NONCONVEX;
+        if (cr < 0) return DPCBF_SHAPE_NONCONVEX;
         turning += atan2(cr, dt);
     }
-    if (fabs(turning - 2 * M_PI) > 1e-6) return @MODEL_UPPER@_SHAPE_NONCONVEX; /* winds more than once */
+    if (fabs(turning - 2 * M_PI) > 1e-6) return DPCBF_SHAPE_NONCONVEX; /* winds more than once */
     return 0;
 }
 
-int @MODEL@_prep_polygon(const double *v, int n, @MODEL@_poly *p) {
-    int code = @MODEL@_check_polygon(v, n);
+int DP_SYM(prep_polygon)(const double *v, int n, DP_SYM(poly) *p) {
+    int code = DP_SYM(check_polygon)(v, n);
     if (code) return code;
     double area2 = 0;
     for (int i = 0; i < n; ++i) {
@@ -83,10 +75,10 @@ int @MODEL@_prep_polygon(const double *v, int n, @MODEL@_poly *p) {
     return 0;
 }
 
-int @MODEL@_prep_ellipse(const double *e, double center[2], double *radius) {
-    if (!finite_all(e, 5)) return @MODEL_UPPER@_SHAPE_NONFINITE;
+int DP_SYM(prep_ellipse)(const double *e, double center[2], double *radius) {
+    if (!dp_all_finite(e, 5)) return DPCBF_SHAPE_NONFINITE;
     double det = e[2] * e[4] - e[3] * e[3];
-    if (!(e[2] > 0 && e[4] > 0 && det > 1e-300)) return @MODEL_UPPER@_SHAPE_NOT_PD;
+    if (!(e[2] > 0 && e[4] > 0 && det > 1e-300)) return DPCBF_SHAPE_NOT_PD;
     double mean = 0.5 * (e[2] + e[4]), rad = hypot(0.5 * (e[2] - e[4]), e[3]);
     center[0] = e[0]; center[1] = e[1];
     *radius = 1.0 / sqrt(mean - rad > 0 ? mean - rad : mean); /* largest semi-axis [m] */
@@ -94,7 +86,7 @@ int @MODEL@_prep_ellipse(const double *e, double center[2], double *radius) {
 }
 
 /* Gradients from the sensitivity function, folded back to the caller's polygon layout. */
-void @MODEL@_fold_poly(const @MODEL@_poly *p, const double *g_pad, const double *dz_pad, double *grad,
+void DP_SYM(fold_poly)(const DP_SYM(poly) *p, const double *g_pad, const double *dz_pad, double *grad,
                        double *dz) {
     int n = p->n;
     if (grad) memset(grad, 0, sizeof(double) * 2 * n);
@@ -116,18 +108,15 @@ void @MODEL@_fold_poly(const @MODEL@_poly *p, const double *g_pad, const double 
  * dz/dθ from the KKT system (eqs. 12–13) only when asked. kkt_alpha: take dα/dθ from eq. 11 instead. */
 /* Solve in a frame centred between the shapes: coordinates far from the origin (e.g. 1e2 m for 0.1 m shapes)
  * would otherwise cost digits in every F_i(z − c). α*, λ and d(α*)/d(θ) are translation invariant. */
-void @MODEL@_shift_poly(@MODEL@_poly *p, const double o[2]) {
+void DP_SYM(shift_poly)(DP_SYM(poly) *p, const double o[2]) {
     for (int q = 0; q < NMAX; ++q) { p->th[2 * q] -= o[0]; p->th[2 * q + 1] -= o[1]; }
     p->center[0] -= o[0]; p->center[1] -= o[1];
 }
 
 /* The polygon's per-solve constants P = (a_x, a_y, c, mask) from the generated poly_prep. */
-void @MODEL@_poly_constants(const @MODEL@_poly *p, double *prep) {
-    const casadi_real *arg[@MODEL_UPPER@_WORK_ARG + 1];
-    casadi_real *res[@MODEL_UPPER@_WORK_RES + 1];
-    casadi_int iw[@MODEL_UPPER@_WORK_IW + 1];
-    casadi_real w[@MODEL_UPPER@_WORK_W + 1];
-    arg[0] = p->th; arg[1] = p->mask; res[0] = prep;
-    @MODEL@_poly_prep(arg, res, iw, w, 0);
+void DP_SYM(poly_constants)(const DP_SYM(poly) *p, double *prep) {
+    const double *in[] = {p->th, p->mask};
+    double *out[] = {prep};
+    DP_CALL(DP_SYM(poly_prep), in, out);
 }
 

@@ -57,6 +57,7 @@ from runtime.errors import GeneratedCodeStale, GeometryError, NonFiniteInputErro
 from runtime.geometry.distance2d import DistanceResult, distance_rate, stacked_distance
 from runtime.geometry.polygon import check_polygon
 from runtime.geometry.polygon2d import as_ccw, pad_vertices
+from runtime.native.contract import current
 
 Array = NDArray[np.float64]
 #: Generated-function protocol: the 11 dense inputs of ``<model>_seg2d`` (column-major flat) in order, returns
@@ -68,10 +69,12 @@ DEFAULT_V_FLOOR = 0.05  # m/s
 DEFAULT_SMOOTHING = 1.0e-3  # m
 FUNCTION_NAME = "seg2d"
 
-# Layout of the C pipeline's out buffer (codegen/csrc/dp2d.h, DP2D_OUT_*).
-_OUT_SIZE, _OUT_GRAD = 22, 12
-_STATUS_NONFINITE, _STATUS_SEG2D, _STATUS_ALPHA = -3, -8, -9
-_P, _I, _D = C.c_void_p, C.c_int, C.c_double
+# Layout of the C pipeline's out buffer (dp2d_result of codegen/contract.py, packed doubles) and its codes.
+_CONTRACT = current()
+_OUT_SIZE = C.sizeof(_CONTRACT.struct("dp2d_result")) // 8
+_OUT_GRAD = _CONTRACT.offset("dp2d_result", "grad_a") // 8
+_STATUS_NONFINITE, _STATUS_SEG2D, _STATUS_ALPHA = (
+    _CONTRACT.status[k] for k in ("DP2D_NONFINITE", "DP2D_SEG2D_STATUS", "DP2D_ALPHA_NONFINITE"))
 
 
 class DirectionalProjectionCbf2D:
@@ -201,10 +204,7 @@ class DirectionalProjectionCbf2D:
     def _bind_pipeline(self, lib: Any) -> None:
         """The C pipeline: its function, struct (size-checked against the library) and buffers."""
         fn = lib.driver("dp2d_call")  # typed by native/signatures.py; GeneratedCodeStale if absent
-        size = lib.driver("dp2d_args_size")()
-        if size != C.sizeof(_Dp2dArgs):
-            raise GeneratedCodeStale("dp2d_args layout differs between the library and barriers/cbf2d.py; "
-                                     "run `make generate && make build`", c=size, python=C.sizeof(_Dp2dArgs))
+        _Dp2dArgs = lib.contract.struct("dp2d_args")  # layout checked against the library at load
         self._x = np.zeros(12)  # p_A, θ_A, v_A, ω_A, p_B, θ_B, v_B, ω_B (dp2d.h)
         self._out = np.zeros(_OUT_SIZE)
         self._out_head, self._out_grad = self._out[:6], self._out[_OUT_GRAD:]  # h … active; both gradients
@@ -379,14 +379,12 @@ class DirectionalProjectionCbf2D:
         """Turn a nonzero status of ``dp2d_call`` (codegen/csrc/dp2d.h) into the matching error."""
         if status == _STATUS_NONFINITE:
             self._raise_nonfinite(tuple(self._x.tolist()[:12]))
-        if status == _STATUS_SEG2D:
-            raise ProjectionError("generated seg2d returned an error status", status=status)
+        ctx: dict[str, Any] = {"status": status}
         if status == _STATUS_ALPHA:
-            raise ProjectionError("generated seg2d returned a non-finite alpha", alpha=float(self._out[1]),
-                                  speed=float(self._out[7]))
-        raise GeneratedCodeStale("the 2D pipeline rejected its set-up (vertex counts, modes, work sizes or a "
-                                 "missing seg2d); run `make generate && make build`", status=status,
-                                 n_vertices_a=self.shape_a.shape[0], n_vertices_b=self.shape_b.shape[0])
+            ctx.update(alpha=float(self._out[1]), speed=float(self._out[7]))
+        elif status != _STATUS_SEG2D:
+            ctx.update(n_vertices_a=self.shape_a.shape[0], n_vertices_b=self.shape_b.shape[0])
+        raise _CONTRACT.error(status, **ctx)  # the error class and message of codegen/contract.py
 
     @staticmethod
     def _raise_nonfinite(x: tuple[float, ...]) -> None:
@@ -396,16 +394,6 @@ class DirectionalProjectionCbf2D:
             pos_a=(pax, pay), heading_a=tha, vel_a=(vax, vay), heading_rate_a=wa,
             pos_b=(pbx, pby), heading_b=thb, vel_b=(vbx, vby), heading_rate_b=wb,
         )  # fmt: skip
-
-
-class _Dp2dArgs(C.Structure):
-    """Mirror of ``<model>_dp2d_args`` in ``codegen/csrc/dp2d.h`` (field order and types must match)."""
-
-    _fields_ = [
-        ("va", _P), ("vb", _P), ("ma", _P), ("mb", _P), ("state", _P), ("out", _P),
-        ("v_floor", _D), ("eps", _D), ("tau", _D), ("delta", _D), ("alpha0_const", _D), ("fd_step", _D),
-        ("na", _I), ("nb", _I), ("alpha0_mode", _I), ("rate_mode", _I), ("grad_mode", _I),
-    ]
 
 
 def _fallback_direction(vrx: float, vry: float, speed: float, xrx: float, xry: float) -> tuple[float, float]:

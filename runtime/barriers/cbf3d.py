@@ -44,17 +44,15 @@ from numpy.typing import ArrayLike, NDArray
 
 from runtime.barriers.barrier import Alpha0Schedule, BodyGradient, CbfEvaluation
 from runtime.errors import (
-    DegeneratePolygonError,
     GeneratedCodeStale,
-    GeometryError,
     InvalidParameterError,
     NonFiniteInputError,
-    NotConvergedError,
     TooManyVerticesError,
 )
 from runtime.geometry.distance3d import PairDistance
 from runtime.geometry.hull import DEFAULT_REL_TOL
 from runtime.geometry.polytope import ConvexPolytope
+from runtime.native.contract import current
 from runtime.native.library import Library, load_library
 
 Array = NDArray[np.float64]
@@ -62,9 +60,9 @@ Array = NDArray[np.float64]
 #: Default speed floor [m/s] below which the projection direction is treated as undefined.
 V_FLOOR = 1e-2
 
-_P, _I, _D = C.c_void_p, C.c_int, C.c_double
-_FLAG_NO_WARM = 4 | 8  # DUAL_FALLBACK | BOUNDARY bits of the solver's flags (min_scaling.h)
-_STATUS = {1: "max_iter", 2: "line_search_failed", 3: "non_finite", 4: "workspace"}
+_CONTRACT = current()  # status codes and flag bits of codegen/contract.py, via the manifest
+_FLAG_NO_WARM = _CONTRACT.flags["DUAL_FALLBACK"] | _CONTRACT.flags["BOUNDARY"]
+_TOO_MANY = _CONTRACT.status["DP3D_HULL_TOO_MANY"]
 
 
 class DirectionalProjectionCbf3D:
@@ -168,7 +166,7 @@ class DirectionalProjectionCbf3D:
         self._hull_a = np.zeros(self.lib.k_max, dtype=np.int32)
         self._hull_b = np.zeros(self.lib.k_max, dtype=np.int32)
         self._have_warm = False
-        a = _Dp3dArgs()
+        a = self.lib.contract.struct("dp3d_args")()  # layout checked against the library at load
         a.qa, a.qb, a.state = self._qa.ctypes.data, self._qb.ctypes.data, self._x.ctypes.data
         a.out, a.hull_a, a.hull_b = self._out.ctypes.data, self._hull_a.ctypes.data, self._hull_b.ctypes.data
         a.kappa, a.tol, a.hull_tol = self.kappa, tol, hull_tol
@@ -273,22 +271,11 @@ class DirectionalProjectionCbf3D:
         """Turn a nonzero status of ``dp3d_call`` (codegen/csrc/dp3d.h) into the matching error."""
         ctx = {"status": st, "n_vertices_a": self._qa.shape[0], "n_vertices_b": self._qb.shape[0]}
         if st > 0:
-            raise NotConvergedError("α* solver did not converge on the projected hulls",
-                                    reason=_STATUS.get(st, "unknown"), iterations=int(self._out[4]),
-                                    residual=float(self._out[5]), **ctx)
-        if st == -3:
-            raise NonFiniteInputError("non-finite pose, vertex or velocity reached the C pipeline", **ctx)
-        if st == -4:
-            raise DegeneratePolygonError("a projected hull has fewer than 3 vertices (flat polytope?)", **ctx)
-        if st == -5:
-            raise TooManyVerticesError(
-                "a projected hull has more vertices than n_max; regenerate with `python -m codegen --n-max N`"
-                " and rebuild", n_hull_a=int(self._out[7]), n_hull_b=int(self._out[8]),
-                n_max=self.lib.n_max, **ctx)
-        if st in (-6, -7):
-            raise GeneratedCodeStale("the projection functions are missing from the generated code or need "
-                                     "more work memory; run `make generate && make build`", **ctx)
-        raise GeometryError("the α* solver rejected a projected hull", **ctx)
+            ctx.update(reason=_CONTRACT.status_name(st), iterations=int(self._out[4]),
+                       residual=float(self._out[5]))
+        elif st == _TOO_MANY:
+            ctx.update(n_hull_a=int(self._out[7]), n_hull_b=int(self._out[8]), n_max=self.lib.n_max)
+        raise _CONTRACT.error(st, "projected hull", **ctx)  # error class and message of codegen/contract.py
 
     # --- diagnostics ---------------------------------------------------------------------------------------
     @property
@@ -310,17 +297,6 @@ class DirectionalProjectionCbf3D:
         self._have_warm = False
 
 
-class _Dp3dArgs(C.Structure):
-    """Mirror of ``<model>_dp3d_args`` in ``codegen/csrc/dp3d.h`` (field order and types must match)."""
-
-    _fields_ = [
-        ("qa", _P), ("qb", _P), ("state", _P), ("warm", _P),
-        ("out", _P), ("grad", _P), ("hull_a", _P), ("hull_b", _P),
-        ("kappa", _D), ("tol", _D), ("hull_tol", _D),
-        ("ka", _I), ("kb", _I), ("max_iter", _I),
-    ]
-
-
 def _bind_pipeline(lib: Library) -> C._CFuncPtr:
     """``<model>_dp3d_call`` from the library, after checking it is usable from here."""
     model = lib.model
@@ -329,8 +305,4 @@ def _bind_pipeline(lib: Library) -> C._CFuncPtr:
             "the generated code lacks the 3D projection: add 'codegen.projection3d' to codegen/registry.py, "
             "then run `make generate && make build`", library=str(lib.path))
     fn = lib.driver("dp3d_call")  # typed by native/signatures.py; GeneratedCodeStale if absent
-    size = lib.driver("dp3d_args_size")
-    if size() != C.sizeof(_Dp3dArgs):
-        raise GeneratedCodeStale("dp3d_args layout differs between the library and barriers/cbf3d.py; "
-                                 "run `make generate && make build`", c=size(), python=C.sizeof(_Dp3dArgs))
     return fn

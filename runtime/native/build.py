@@ -15,6 +15,7 @@ import time
 from pathlib import Path
 
 from runtime.errors import BuildError
+from runtime.native.drivers import driver_dir, driver_files
 from runtime.native.manifest import check_generated_files, read_manifest
 from runtime.native.paths import build_dir, generated_dir
 
@@ -24,19 +25,20 @@ def library_path(man: dict, out_dir: Path | None = None) -> Path:
 
 
 def build(gen_dir: Path | None = None, out_dir: Path | None = None, cc: str | None = None) -> Path:
-    """Compile every generated C source into one shared library and return its path."""
+    """Compile the generated C sources and the hand-written drivers into one shared library (its path)."""
     gen_dir = gen_dir or generated_dir()
     out_dir = out_dir or build_dir()
     man = read_manifest(gen_dir)
     check_generated_files(man, gen_dir)
+    drivers = driver_files(man)
     out_dir.mkdir(parents=True, exist_ok=True)
     target = library_path(man, out_dir)
     tmp = target.with_name(f".{target.name}.{os.getpid()}.tmp")
     b = man["build"]
     compiler = cc or os.environ.get("CC") or b["cc"]
     cmd = [
-        compiler, *b["cflags"], *[str(gen_dir / s) for s in b["sources"]], "-I", str(gen_dir),
-        "-o", str(tmp), *b["libs"],
+        compiler, *b["cflags"], *[str(gen_dir / s) for s in b["sources"]], *map(str, drivers),
+        "-I", str(gen_dir), "-I", str(driver_dir(man)), "-o", str(tmp), *b["libs"],
     ]
     try:
         proc = subprocess.run(cmd, capture_output=True, text=True)

@@ -2,7 +2,8 @@
 
 ``load_library()`` verifies, in order: the manifest exists; the symbolic sources (in a source checkout) and
 the generated files still hash as recorded; the library exists and was built from this manifest (hash
-compiled in); ``casadi_int``/``casadi_real`` sizes match; each function's signature and work sizes match.
+compiled in); ``casadi_int``/``casadi_real`` sizes match; each function's signature and work sizes match;
+every contract struct's layout matches and the drivers' work memory suffices (:mod:`runtime.native.contract`).
 Any mismatch raises :class:`GeneratedCodeMissing` or :class:`GeneratedCodeStale` naming the fixing command.
 """
 
@@ -16,9 +17,10 @@ from typing import Any
 import numpy as np
 
 from runtime.errors import GeneratedCodeMissing, GeneratedCodeStale
+from runtime.native.contract import Contract, check_library, signatures
 from runtime.native.manifest import check_generated_files, check_sources, read_manifest
 from runtime.native.paths import build_dir, generated_dir
-from runtime.native.signatures import CASADI_INT_TYPES, CASADI_REAL_TYPES, DRIVERS
+from runtime.native.signatures import CASADI_INT_TYPES, CASADI_REAL_TYPES
 
 
 class GeneratedFunction:
@@ -143,11 +145,12 @@ class Library:
             raise GeneratedCodeStale(
                 "casadi_int/casadi_real sizes differ from the manifest; run `make build`"
             )
+        self.contract: Contract = check_library(self.manifest, self.driver)  # struct layouts, workspace
         self._functions: dict[str, GeneratedFunction] = {}
 
     def _bind_drivers(self) -> None:
         self._drivers: dict[str, Any] = {}
-        for short, (restype, argtypes) in DRIVERS.items():
+        for short, (restype, argtypes) in signatures(self.manifest).items():
             try:
                 sym = getattr(self.cdll, f"{self.model}_{short}")
             except AttributeError:
@@ -157,7 +160,7 @@ class Library:
             self._drivers[short] = sym
 
     def driver(self, short: str) -> Any:
-        """A hand-written C entry point (name without model prefix), typed from :data:`DRIVERS`."""
+        """A C entry point of the contract (name without model prefix), typed from the manifest."""
         try:
             return self._drivers[short]
         except KeyError:

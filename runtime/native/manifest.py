@@ -16,7 +16,7 @@ from runtime.errors import GeneratedCodeMissing, GeneratedCodeStale
 from runtime.native.paths import source_root
 
 MANIFEST = "manifest.json"
-SUPPORTED_VERSION = 1
+SUPPORTED_VERSION = 2
 
 
 def sha256_file(path: Path) -> str:

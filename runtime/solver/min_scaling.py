@@ -19,19 +19,20 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from runtime.errors import (
-    GeneratedCodeStale,
     GeometryError,
     InvalidParameterError,
     NotConvergedError,
     TooManyVerticesError,
 )
-from runtime.geometry.polygon import shape_error
+from runtime.native.contract import current
 from runtime.native.library import Library, load_library
 
 Array = NDArray[np.float64]
 
-STATUS_NAMES = {0: "converged", 1: "max_iter", 2: "line_search_failed", 3: "non_finite", 4: "workspace"}
-FLAG_WARM, FLAG_COLD_RESTART, FLAG_DUAL_FALLBACK, FLAG_BOUNDARY = 1, 2, 4, 8
+_CONTRACT = current()  # status codes and flag bits of codegen/contract.py, via the manifest
+STATUS_NAMES = {0: "converged", **{c: n.lower() for n, c in _CONTRACT.status.items() if c > 0}}
+FLAG_WARM, FLAG_COLD_RESTART, FLAG_DUAL_FALLBACK, FLAG_BOUNDARY = (
+    _CONTRACT.flags[k] for k in ("WARM", "COLD_RESTART", "DUAL_FALLBACK", "BOUNDARY"))
 
 
 
@@ -105,18 +106,6 @@ class MinScaling:
         return self
 
 
-class _MsArgs(C.Structure):
-    """Mirror of ``<model>_ms_args`` in ``codegen/csrc/min_scaling.h`` (checked by size at load)."""
-
-    _fields_ = [
-        ("va", C.c_void_p), ("vb", C.c_void_p), ("warm", C.c_void_p),
-        ("out", C.c_void_p), ("grad_a", C.c_void_p), ("grad_b", C.c_void_p),
-        ("dz_a", C.c_void_p), ("dz_b", C.c_void_p),
-        ("kappa", C.c_double), ("tol", C.c_double),
-        ("na", C.c_int), ("nb", C.c_int), ("max_iter", C.c_int),
-    ]
-
-
 def _ellipse(e: ArrayLike, which: str) -> Array:
     arr = np.ascontiguousarray(e, dtype=np.float64).ravel()
     if arr.size != 5:
@@ -125,12 +114,10 @@ def _ellipse(e: ArrayLike, which: str) -> Array:
 
 
 def _raise_input(status: int, shapes: dict[str, int], kappa: float, pair: int | None = None) -> None:
-    if status == -1:
-        raise InvalidParameterError("kappa must be positive and finite", kappa=kappa)
-    which = "A" if status > -20 else "B"
-    code = -status - (10 if which == "A" else 20)
+    which = "A" if status > _CONTRACT.status["SHAPE_B"] else "B"
     where = f"shape {which}" if pair is None else f"pair {pair}, shape {which}"
-    raise shape_error(code, where, n_vertices=shapes.get(which))
+    ctx = {"kappa": kappa} if status == _CONTRACT.status["BAD_KAPPA"] else {"n_vertices": shapes.get(which)}
+    raise _CONTRACT.error(status, where, **ctx)
 
 
 class MinScalingSolver:
@@ -173,8 +160,7 @@ class MinScalingSolver:
         self._p = {k: ptr(getattr(self, k)) for k in names}
         # The polygon path marshals one struct pointer instead of 13 arguments.
         self._pp_call = self.lib.driver("min_scaling_pp_call")
-        if self.lib.driver("ms_args_size")() != C.sizeof(_MsArgs):
-            raise GeneratedCodeStale("ms_args layout differs between library and runtime; run `make build`")
+        _MsArgs = self.lib.contract.struct("ms_args")  # layout checked against the library at load
         p = self._p
         self._args = _MsArgs(va=p["va"], vb=p["vb"], out=p["out"], grad_a=p["_ga"], grad_b=p["_gb"],
                              kappa=20.0, tol=self.tol, max_iter=self.max_iter)
