@@ -9,6 +9,7 @@ Files (``M`` = model prefix): ``M_contract.h`` (status enum, flags, structs, dri
 
 from __future__ import annotations
 
+import ctypes
 from typing import Any
 
 from codegen import contract as K
@@ -158,12 +159,28 @@ def makefile(cfg: CodegenConfig, gen_sources: list[str], driver_sources: list[st
     ])
 
 
+def _ctypes_layout(s: K.Struct) -> tuple[int, dict[str, tuple[int, int]]]:
+    """(sizeof, {field: (offset, size)}) under the C ABI of the generating machine, as ctypes lays it out;
+    recorded for readers of the manifest (C consumers, other languages). The runtime checks the compiled
+    library, which is the authority, at load."""
+    def t(f: K.Field) -> Any:
+        scalars = {"double": ctypes.c_double, "int": ctypes.c_int}
+        base = ctypes.c_void_p if f.ctype.endswith("*") else scalars[f.ctype]
+        return base * f.count if f.count > 1 else base
+
+    cls = type(s.name, (ctypes.Structure,), {"_fields_": [(f.name, t(f)) for f in s.fields]})
+    fields = {f.name: (getattr(cls, f.name).offset, getattr(cls, f.name).size) for f in s.fields}
+    return ctypes.sizeof(cls), fields
+
+
 def _struct_entry(s: K.Struct) -> dict[str, Any]:
+    size, layout = _ctypes_layout(s)
     return {
         "doc": s.doc,
         "packed_doubles": s.packed_doubles,
-        "fields": [{"name": f.name, "ctype": f.ctype, "count": f.count, "target": f.target, "doc": f.doc}
-                   for f in s.fields],
+        "size": size,
+        "fields": [{"name": f.name, "ctype": f.ctype, "count": f.count, "offset": layout[f.name][0],
+                    "size": layout[f.name][1], "target": f.target, "doc": f.doc} for f in s.fields],
     }
 
 

@@ -54,7 +54,17 @@ def _swapped(section: dict, struct: str, a: str, b: str) -> dict:
     fields = sec["structs"][struct]["fields"]
     i, j = (next(k for k, f in enumerate(fields) if f["name"] == n) for n in (a, b))
     fields[i], fields[j] = fields[j], fields[i]
+    fields[i]["offset"], fields[j]["offset"] = fields[j]["offset"], fields[i]["offset"]  # self-consistent
     return sec
+
+
+def test_manifest_records_each_field_layout(lib: Library) -> None:
+    f = {x["name"]: x for x in lib.manifest["contract"]["structs"]["dp2d_args"]["fields"]}
+    assert (f["va"]["offset"], f["v_floor"]["offset"], f["na"]["ctype"]) == (0, 48, "int")
+    bad = json.loads(json.dumps(lib.manifest))
+    bad["contract"]["structs"]["ms_args"]["fields"][8]["offset"] += 8  # as if generated under another ABI
+    with pytest.raises(GeneratedCodeStale, match="ms_args: field kappa is laid out differently"):
+        contract_of(bad)
 
 
 def test_swapped_struct_field_in_the_manifest_is_caught_at_load(lib: Library, tmp_path: Path) -> None:

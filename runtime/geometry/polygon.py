@@ -10,28 +10,17 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from runtime.errors import (
-    DegeneratePolygonError,
-    GeometryError,
-    NonConvexPolygonError,
-    NonFiniteInputError,
-    TooManyVerticesError,
-)
-
-SHAPE_ERRORS: dict[int, tuple[type[GeometryError], str]] = {
-    1: (DegeneratePolygonError, "fewer than 3 vertices"),
-    2: (TooManyVerticesError, "more vertices than the generated code supports (n_max)"),
-    3: (NonFiniteInputError, "NaN or inf in the shape"),
-    4: (DegeneratePolygonError, "duplicate or collinear vertices, or zero area"),
-    5: (NonConvexPolygonError, "vertices do not form a convex polygon (in either orientation)"),
-    6: (GeometryError, "ellipse matrix P is not symmetric positive definite"),
-}
+from runtime.errors import GeometryError
 
 
 def shape_error(code: int, which: str, **context: object) -> GeometryError:
-    """The typed error for a C shape code (see ``min_scaling.h``)."""
-    cls, what = SHAPE_ERRORS.get(code, (GeometryError, f"invalid shape (code {code})"))
-    return cls(f"{which}: {what}", **context)
+    """The typed error for a C shape code (``DPCBF_SHAPE_*`` of codegen/contract.py, via the manifest)."""
+    from runtime.native.contract import current
+
+    c = current()
+    err = c.error(c.status["SHAPE_A"] - code, which, **context)
+    return err if isinstance(err, GeometryError) else GeometryError(f"{which}: invalid shape (code {code})",
+                                                                    **context)
 
 
 def check_polygon(vertices: ArrayLike, name: str = "polygon") -> NDArray[np.float64]:

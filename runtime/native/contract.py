@@ -56,6 +56,15 @@ class Contract:
             })
             for name, spec in section["structs"].items()
         }
+        for name, spec in section["structs"].items():  # the runtime's ABI is the generator's
+            cls = self.structs[name]
+            for f in spec["fields"]:
+                d = getattr(cls, f["name"])
+                if (d.offset, d.size) != (f["offset"], f["size"]):
+                    raise GeneratedCodeStale(
+                        f"struct {name}: field {f['name']} is laid out differently here than where the code "
+                        "was generated; run `make generate && make build` on this machine",
+                        here=(d.offset, d.size), manifest=(f["offset"], f["size"]))
         self.status: dict[str, int] = {s["name"]: s["code"] for s in section["statuses"]}
         self.flags: dict[str, int] = dict(section["flags"])
         self._by_code = {s["code"]: s for s in section["statuses"] if not s["subcodes"]}
