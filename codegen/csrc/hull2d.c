@@ -46,10 +46,10 @@ int DP_SYM(hull2d)(const double *pts, int n, double rel_tol, int *idx_out) {
     int lower[DP_HULL2D_MAX];
     int upper[DP_HULL2D_MAX];
     if (n < 1 || n > DP_HULL2D_MAX) return DPCBF_HULL2D_BAD_COUNT;
+    if (!dp_all_finite(pts, 2 * n)) return DPCBF_HULL2D_NONFINITE;
     double xmin = pts[0], xmax = pts[0], ymin = pts[1], ymax = pts[1];
     for (int i = 0; i < n; ++i) {
         double x = pts[2 * i], y = pts[2 * i + 1];
-        if (!isfinite(x) || !isfinite(y)) return DPCBF_HULL2D_NONFINITE;
         xmin = x < xmin ? x : xmin;
         xmax = x > xmax ? x : xmax;
         ymin = y < ymin ? y : ymin;
