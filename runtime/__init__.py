@@ -9,7 +9,8 @@ Layers (each imports only the ones above it):
 - :mod:`runtime.control` — the CBF-QP safety filter (eqs. 6–7, 40–41, OSQP);
 - :mod:`runtime.robots` — generated robot models (the Franka of Simulation 2).
 
-The names below are the public API; heavy pieces are imported lazily so ``import runtime`` stays cheap.
+The names below are the public API. Each is imported on first access, so ``import runtime`` (and importing
+one layer, as ``codegen`` imports :mod:`runtime.robots.urdf`) reads no generated code and loads no library.
 """
 
 from __future__ import annotations
@@ -18,12 +19,16 @@ import importlib
 from typing import Any
 
 from runtime.errors import DpcbfError
-from runtime.solver.min_scaling import MinScaling, MinScalingBatch, MinScalingSolver, lse_offset, min_scaling
 
 __version__ = "0.1.0"
 
 # public name → module that defines it (imported on first access)
 _LAZY: dict[str, str] = {
+    "MinScaling": "runtime.solver.min_scaling",
+    "MinScalingBatch": "runtime.solver.min_scaling",
+    "MinScalingSolver": "runtime.solver.min_scaling",
+    "lse_offset": "runtime.solver.min_scaling",
+    "min_scaling": "runtime.solver.min_scaling",
     "Alpha0Schedule": "runtime.barriers.barrier",
     "BodyGradient": "runtime.barriers.barrier",
     "BodyRates": "runtime.barriers.barrier",
@@ -46,16 +51,7 @@ _LAZY: dict[str, str] = {
     "load_library": "runtime.native.library",
 }
 
-__all__ = [
-    "DpcbfError",
-    "MinScaling",
-    "MinScalingBatch",
-    "MinScalingSolver",
-    "__version__",
-    "lse_offset",
-    "min_scaling",
-    *sorted(_LAZY),
-]
+__all__ = ["DpcbfError", "__version__", *sorted(_LAZY)]
 
 
 def __getattr__(name: str) -> Any:

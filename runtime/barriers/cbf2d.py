@@ -134,7 +134,7 @@ class DirectionalProjectionCbf2D(ProjectionBarrier):
         a.grad_mode = 1 if self.always_gradients else 0
 
     @property
-    def _args(self) -> Dp2dArgs:
+    def _args(self) -> Any:  # the manifest-built dp2d_args (abi.Dp2dArgs)
         return self._driver.args
 
     def distance(

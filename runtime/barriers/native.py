@@ -1,4 +1,4 @@
-"""The one native-binding helper of the barriers: bind a driver's struct (size-checked), call it, map errors.
+"""The one native-binding helper of the barriers: bind a driver's struct (layout-checked), call, map errors.
 
 The struct classes and the status table live in :mod:`runtime.barriers.abi`; this module only connects them
 to a loaded :class:`runtime.native.library.Library`.
@@ -23,26 +23,24 @@ class NativeDriver(Generic[S]):
     lib
         The loaded library (``lib.driver(short)`` gives typed C functions).
     name : {"dp2d", "dp3d"}
-        Driver name; ``<name>_args_size()`` must equal ``sizeof(struct_type)``.
+        Driver name.
     struct_type
-        The ctypes mirror from :mod:`runtime.barriers.abi`.
+        The ctypes class from :mod:`runtime.barriers.abi` (built from the manifest's contract).
 
     Raises
     ------
     GeneratedCodeStale
-        The library lacks the driver or its struct has another size.
+        The library lacks the driver, or was generated from another contract than ``struct_type``.
     """
 
     def __init__(self, lib: Any, name: str, struct_type: type[S]) -> None:
         self.name = name
-        self._fn = lib.driver(f"{name}_call")  # typed by native/signatures.py; GeneratedCodeStale if absent
-        size = int(lib.driver(f"{name}_args_size")())
-        if size != C.sizeof(struct_type):
+        self._fn = lib.driver(f"{name}_call")  # typed from the manifest; GeneratedCodeStale if absent
+        if lib.contract.struct(f"{name}_args") is not struct_type:  # the library's layout was checked at load
             raise GeneratedCodeStale(
-                f"{name}_args layout differs between the library and runtime/barriers/abi.py;"
+                f"{name}_args of runtime/barriers/abi.py is not the struct of the loaded library's manifest;"
                 " run `make generate && make build`",
-                c=size,
-                python=C.sizeof(struct_type),
+                library=str(getattr(lib, "path", "?")),
             )
         self.args: S = struct_type()
         self._ptr = C.addressof(self.args)

@@ -24,6 +24,7 @@ from typing import Any
 
 from runtime.errors import BuildError
 from runtime.native.artifacts import ARTIFACTS, artifact_dir
+from runtime.native.drivers import driver_dir, driver_files
 from runtime.native.manifest import MANIFEST, check_generated_files, read_manifest
 from runtime.native.paths import build_dir, generated_dir
 from runtime.native.stamp import needs_build, write_stamp
@@ -34,19 +35,20 @@ def library_path(man: dict[str, Any], out_dir: Path | None = None) -> Path:
 
 
 def build(gen_dir: Path | None = None, out_dir: Path | None = None, cc: str | None = None) -> Path:
-    """Compile every generated C source into one shared library and return its path."""
+    """Compile the generated C sources and the hand-written drivers into one shared library (its path)."""
     gen_dir = gen_dir or generated_dir()
     out_dir = out_dir or build_dir()
     man = read_manifest(gen_dir)
     check_generated_files(man, gen_dir)
+    drivers = driver_files(man)
     out_dir.mkdir(parents=True, exist_ok=True)
     target = library_path(man, out_dir)
     tmp = target.with_name(f".{target.name}.{os.getpid()}.tmp")
     b = man["build"]
     compiler = cc or os.environ.get("CC") or b["cc"]
     cmd = [
-        compiler, *b["cflags"], *[str(gen_dir / s) for s in b["sources"]], "-I", str(gen_dir),
-        "-o", str(tmp), *b["libs"],
+        compiler, *b["cflags"], *[str(gen_dir / s) for s in b["sources"]], *map(str, drivers),
+        "-I", str(gen_dir), *(["-I", str(driver_dir(man))] if drivers else []), "-o", str(tmp), *b["libs"],
     ]
     try:
         proc = subprocess.run(cmd, capture_output=True, text=True)

@@ -4,9 +4,11 @@
 source checkout) and the generated files still hash as recorded; the library exists and matches its build
 stamp (size and sha256, checked before ``dlopen``: :mod:`runtime.native.stamp`) and was built from this
 manifest (hash compiled in); ``casadi_int``/``casadi_real`` sizes match; each function's signature and work
-sizes match. Any mismatch raises :class:`GeneratedCodeMissing` or :class:`GeneratedCodeStale` naming the
-fixing command. In an installed wheel (no checkout) a missing or failing library is first compiled from the
-shipped generated code, with a message on stderr (:func:`auto_build`).
+sizes match; every contract struct's layout matches field by field and the drivers' work memory suffices
+(:mod:`runtime.native.contract`). Any mismatch raises :class:`GeneratedCodeMissing` or
+:class:`GeneratedCodeStale` naming the fixing command. In an installed wheel (no checkout) a missing or
+failing library is first compiled from the shipped generated code, with a message on stderr
+(:func:`auto_build`).
 """
 
 from __future__ import annotations
@@ -21,9 +23,10 @@ import numpy as np
 
 from runtime.errors import GeneratedCodeStale
 from runtime.native.artifacts import artifact_dir
+from runtime.native.contract import Contract, check_library, signatures
 from runtime.native.manifest import check_generated_files, check_sources, read_manifest
 from runtime.native.paths import build_dir, generated_dir, is_checkout
-from runtime.native.signatures import CASADI_INT_TYPES, CASADI_REAL_TYPES, DRIVERS
+from runtime.native.signatures import CASADI_INT_TYPES, CASADI_REAL_TYPES
 from runtime.native.stamp import FIX, verify_library
 
 
@@ -148,11 +151,12 @@ class Library:
             raise GeneratedCodeStale(
                 "casadi_int/casadi_real sizes differ from the manifest; run `make build`"
             )
+        self.contract: Contract = check_library(self.manifest, self.driver)  # struct layouts, workspace
         self._functions: dict[str, GeneratedFunction] = {}
 
     def _bind_drivers(self) -> None:
         self._drivers: dict[str, Any] = {}
-        for short, (restype, argtypes) in DRIVERS.items():
+        for short, (restype, argtypes) in signatures(self.manifest).items():
             try:
                 sym = getattr(self.cdll, f"{self.model}_{short}")
             except AttributeError:
@@ -162,7 +166,7 @@ class Library:
             self._drivers[short] = sym
 
     def driver(self, short: str) -> Any:
-        """A hand-written C entry point (name without model prefix), typed from :data:`DRIVERS`."""
+        """A C entry point of the contract (name without model prefix), typed from the manifest."""
         try:
             return self._drivers[short]
         except KeyError:
