@@ -1,14 +1,16 @@
 """The generated α* solver's algorithm run in Python on the uncompiled CasADi SX functions (virtual machine).
 
 What is measured: a line-by-line Python port of ``solve``/``newton``/``cold_start`` of
-``codegen/csrc/min_scaling.c`` (regula-falsi cold start on the centre segment, safeguarded Newton with the
-full-step test and merit backtracking, warm start with cold restart, envelope gradients) whose every function
-evaluation calls the CasADi ``Function`` objects ``dpcbf_pp_merit``/``dpcbf_pp_kkt``/``dpcbf_pp_envelope``
+``codegen/csrc/min_scaling.c`` (regula-falsi cold start on the centre segment, κ continuation for saturated
+pairs, safeguarded Newton with the full-step test, merit backtracking and the least-squares multiplier
+after damped steps, the residual and Newton-step accuracy tests, warm start with cold restart, envelope
+gradients), whose every function evaluation calls the CasADi ``Function`` objects ``dpcbf_pp_merit``/``dpcbf_pp_kkt``/``dpcbf_pp_envelope``
 of :func:`codegen.min_scaling.pair_functions` (and ``dpcbf_poly_prep`` once per polygon and solve, when the
 per-iteration functions take prepared constants) in CasADi's SX virtual machine. Inputs are bound by name,
 so the port follows signature changes of the generated functions. The port has no dual fallback
 (a solve that would need it counts as not converged). Per-solve wall time includes the Python loop; the
-number of function evaluations per solve is reported alongside.
+number of function evaluations per solve is reported alongside. The C driver's normalisation of the pair
+by a power of two is exact in floating point, so the port, which skips it, follows the same iterates.
 """
 
 from __future__ import annotations
@@ -22,6 +24,8 @@ import numpy as np
 from bench.padding import PreparedPair, fold_gradient, prepare_pair
 
 LAM_EPS = 1e-12
+LAM_COLD = 1e-6  # cold-start λ bound (min_scaling.c)
+KA_SMOOTH, KA_STEP = 5e3, 10.0  # κ continuation (min_scaling.c)
 FLAG_WARM, FLAG_COLD_RESTART, FLAG_NOT_PORTED = 1, 2, 4
 
 
@@ -50,6 +54,14 @@ class VmResult:
 
 def _clamp(lam: float) -> float:
     return min(max(lam, LAM_EPS), 1 - LAM_EPS)
+
+
+def _ls_multiplier(e: _Kkt) -> float:
+    """λ minimising |λ∇F_A + (1 − λ)∇F_B|, within [LAM_COLD, 1 − LAM_COLD] (``ls_multiplier`` in C)."""
+    c0, c1 = e.ga[0] - e.gb[0], e.ga[1] - e.gb[1]
+    n2 = c0 * c0 + c1 * c1
+    lam = -(e.gb[0] * c0 + e.gb[1] * c1) / n2 if n2 > 0 else 0.5
+    return min(max(lam, LAM_COLD), 1 - LAM_COLD)
 
 
 def _finite(*xs: float) -> bool:
@@ -109,12 +121,12 @@ class CasadiVmSolver:
     def _norm(self, e: _Kkt) -> float:
         return self._ell * math.hypot(e.r[0], e.r[1]) + abs(e.r[2])
 
-    def _converged(self, e: _Kkt, lam: float) -> bool:
+    def _converged(self, e: _Kkt, lam: float, tol: float) -> bool:
         ell = self._ell
         gscale = ell * (lam * math.hypot(*e.ga) + (1 - lam) * math.hypot(*e.gb))
         fscale = max(1.0, abs(e.fa), abs(e.fb))
-        return (ell * math.hypot(e.r[0], e.r[1]) <= self.tol * max(gscale, 1e-300) + 1e-300
-                and abs(e.r[2]) <= self.tol * fscale)
+        return (ell * math.hypot(e.r[0], e.r[1]) <= tol * max(gscale, 1e-300) + 1e-300
+                and abs(e.r[2]) <= tol * fscale)
 
     def _step(self, e: _Kkt) -> tuple[float, float, float, float]:
         j, ell = e.j, self._ell
@@ -139,20 +151,32 @@ class CasadiVmSolver:
         pred = dz0 * (j[0, 0] * dz0 + j[0, 1] * dz1) + dz1 * (j[1, 0] * dz0 + j[1, 1] * dz1)
         return dz0, dz1, dl, pred
 
-    def _newton(self, z: list[float], lam: float) -> tuple[bool, list[float], float, int, _Kkt]:
+    def _step_converged(self, e: _Kkt, dz0: float, dz1: float, dl: float, tol: float) -> bool:
+        da = abs(e.fa - e.fb) + max(abs(e.ga[0] * dz0 + e.ga[1] * dz1), abs(e.gb[0] * dz0 + e.gb[1] * dz1))
+        small = 1e-3 * math.sqrt(tol)
+        return (da <= tol * max(1.0, abs(max(e.fa, e.fb))) and abs(dl) <= small
+                and math.hypot(dz0, dz1) <= small * self._ell)
+
+    def _newton(self, z: list[float], lam: float, tol: float | None = None
+                ) -> tuple[bool, list[float], float, int, _Kkt]:
+        tol = self.tol if tol is None else tol
         e = self._kkt((z[0], z[1]), lam)
         iters = 0
         if not (_finite(*e.r) and np.isfinite(e.j).all()):
             return False, z, lam, iters, e
         for _ in range(self.max_iter):
-            if self._converged(e, lam):
+            if self._converged(e, lam, tol):
                 return True, z, lam, iters, e
             iters += 1
             dz0, dz1, dl, pred = self._step(e)
             if not _finite(dz0, dz1, dl):
                 return False, z, lam, iters, e
+            if self._step_converged(e, dz0, dz1, dl, tol):
+                z, lam = [z[0] + dz0, z[1] + dz1], _clamp(lam + dl)
+                e = self._kkt((z[0], z[1]), lam)
+                return _finite(*e.r), z, lam, iters, e
             if math.hypot(dz0, dz1) <= 1e-14 * (abs(z[0]) + abs(z[1]) + self._ell) and abs(dl) <= 1e-13:
-                return self._norm(e) <= 1e-7 * max(1.0, e.fa, e.fb), z, lam, iters, e
+                return False, z, lam, iters, e
             phi0, res0 = max(e.fa, e.fb), self._norm(e)
             zt, lt = [z[0] + dz0, z[1] + dz1], _clamp(lam + dl)
             et = self._kkt((zt[0], zt[1]), lt)
@@ -171,8 +195,15 @@ class CasadiVmSolver:
                     return False, z, lam, iters, e
                 lt = _clamp(lam + t * dl)
                 et = self._kkt((zt[0], zt[1]), lt)
+                if not (_finite(*et.r) and np.isfinite(et.j).all()):
+                    return False, z, lam, iters, e
+                ll = _ls_multiplier(et)  # the least-squares multiplier after a damped step
+                el = self._kkt((zt[0], zt[1]), ll)
+                if (1e-3 < ll < 1 - 1e-3 and _finite(*el.r) and bool(np.isfinite(el.j).all())
+                        and self._norm(el) < self._norm(et)):
+                    lt, et = ll, el
             z, lam, e = zt, lt, et
-        return self._converged(e, lam), z, lam, iters, e
+        return self._converged(e, lam, tol), z, lam, iters, e
 
     def _cold_start(self, ca: np.ndarray, cb: np.ndarray) -> tuple[list[float], float]:
         d = cb - ca
@@ -210,11 +241,27 @@ class CasadiVmSolver:
                         p0 *= 0.5
                     side = 1
         z = [ca[0] + s * d[0], ca[1] + s * d[1]]
-        e = self._kkt((z[0], z[1]), 0.5)
-        c0, c1 = e.ga[0] - e.gb[0], e.ga[1] - e.gb[1]
-        n2 = c0 * c0 + c1 * c1
-        lam = _clamp(-(e.gb[0] * c0 + e.gb[1] * c1) / n2) if n2 > 0 else 0.5
-        return z, min(max(lam, 1e-3), 1 - 1e-3)
+        return z, _ls_multiplier(self._kkt((z[0], z[1]), 0.5))
+
+    def _continuation(self, pp: PreparedPair, kappa: float, z: list[float], lam: float
+                      ) -> tuple[list[float], float, int]:
+        """κ continuation from KA_SMOOTH/α₀ up to κ when κ·α₀ > KA_SMOOTH (``continuation`` in C)."""
+        fa, fb = self._merit((z[0], z[1]))
+        alpha0, iters = max(fa, fb), 0
+        if not (kappa * alpha0 > KA_SMOOTH and math.isfinite(alpha0)):
+            return z, lam, 0
+        k = KA_SMOOTH / alpha0
+        self._bind(self._inputs(pp, k))
+        z, lam = self._cold_start(pp.a.center, pp.b.center)
+        while k < kappa:
+            zs, ls = z, lam
+            _ok, z, lam, it, e = self._newton(z, lam, max(self.tol, 1e-8))
+            iters += it
+            if not (_finite(*e.r) and np.isfinite(e.j).all()):
+                z, lam = zs, ls
+            k = min(kappa, k * KA_STEP)
+            self._bind(self._inputs(pp, k))
+        return z, lam, iters
 
     def solve(self, va: np.ndarray, vb: np.ndarray, kappa: float,
               warm: tuple[float, float, float] | None = None) -> VmResult:
@@ -232,6 +279,8 @@ class CasadiVmSolver:
                 flags |= FLAG_COLD_RESTART
         if not ok:
             z, lam = self._cold_start(pp.a.center, pp.b.center)
+            z, lam, it = self._continuation(pp, kappa, z, lam)
+            iters += it
             ok, z, lam, it, e = self._newton(z, lam)
             iters += it
         if not ok:

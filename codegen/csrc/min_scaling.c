@@ -8,7 +8,13 @@
  *    least-squares fit of λ∇F_A + (1−λ)∇F_B = 0.
  *  - Newton step on (z, λ) by block elimination of N = [[M, c], [cᵀ, 0]] (eq. 12), M floored to be SPD.
  *  - Step acceptance: the full step if it halves the KKT residual (avoids the Maratos effect), otherwise
- *    backtracking on φ(z) = max(F_A, F_B), an exact penalty for the problem when λ ∈ [0, 1].
+ *    backtracking on φ(z) = max(F_A, F_B), an exact penalty for the problem when λ ∈ [0, 1]; after a damped
+ *    step λ is replaced by the least-squares multiplier if that lowers the residual.
+ *  - Converged: the scaled KKT residual meets tol, or the Newton step shows α accurate to tol·max(1, α)
+ *    (step_converged: the residual test is out of floating-point reach for thin or far shapes). Anything
+ *    else is reported as not converged, never accepted at a loose floor.
+ *  - The pair is normalised (translation to the centres' midpoint, a power-of-two scale, see below) and
+ *    pairs with a saturated LSE (κα ≫ 1: far apart or very sharp) are solved by continuation in κ.
  *  - If Newton fails (warm start first retried cold), maximise the concave dual g(λ) = min_z λF_A+(1−λ)F_B
  *    by bracketing on g'(λ) = F_A − F_B with damped Newton inner solves, then polish with Newton.
  */
@@ -28,6 +34,7 @@
 #endif
 #define NMAX @MODEL_UPPER@_N_MAX
 #define LAM_EPS 1e-12
+#define LAM_COLD 1e-6 /* cold-start λ stays this far from its bounds */
 
 typedef int (*cfun)(const casadi_real **, casadi_real **, casadi_int *, casadi_real *, int);
 
@@ -112,6 +119,34 @@ static int converged(const Ctx *c, const KktEval *e, double lam, double tol) {
            fabs(e->r[2]) <= tol * fscale;
 }
 
+/* λ minimising |λ∇F_A + (1 − λ)∇F_B| (eq. 10b in the least-squares sense), inside the cold-start bounds. */
+static double ls_multiplier(const KktEval *e) {
+    double cc[2] = {e->ga[0] - e->gb[0], e->ga[1] - e->gb[1]}, n2 = cc[0] * cc[0] + cc[1] * cc[1];
+    double l = n2 > 0 ? -(e->gb[0] * cc[0] + e->gb[1] * cc[1]) / n2 : 0.5;
+    return l < LAM_COLD ? LAM_COLD : (l > 1 - LAM_COLD ? 1 - LAM_COLD : l);
+}
+
+/* Accuracy from the Newton step (dz, dλ) at a point near the optimum. Newton converges quadratically there,
+ * so the distance to the KKT point is the step up to second order, and the error of α = max(F_A, F_B)(z)
+ * is at most |F_A − F_B| + max(|∇F_A·dz|, |∇F_B·dz|) to first order. Both terms are dimensionless and
+ * invariant under a common translation, scaling and rotation of the pair (and under any affine map of z):
+ * unlike the gradient residual they do not grow with the anisotropy or the distance of the shapes.
+ * Converged: that α error ≤ tol·max(1, α), and z and λ (which the gradients use) move by at most 1e-3·√tol
+ * (z relative to the pair's length scale ℓ). */
+static int step_converged(const Ctx *c, const KktEval *e, const double dz[2], double dl, double tol) {
+    double phi = fmax(e->fa, e->fb);
+    double da = fabs(e->fa - e->fb) + fmax(fabs(e->ga[0] * dz[0] + e->ga[1] * dz[1]),
+                                           fabs(e->gb[0] * dz[0] + e->gb[1] * dz[1]));
+    double small = 1e-3 * sqrt(tol);
+    return da <= tol * fmax(1.0, fabs(phi)) && fabs(dl) <= small && hypot(dz[0], dz[1]) <= small * c->ell;
+}
+
+/* Accept a full Newton step and re-evaluate the KKT terms there. */
+static void take_step(Ctx *c, double z[2], double *lam, const double dz[2], double dl, KktEval *e) {
+    z[0] += dz[0]; z[1] += dz[1]; *lam = clamp_lam(*lam + dl);
+    eval_kkt(c, z, *lam, e);
+}
+
 /* Safeguarded Newton from (z, lam). Returns status; iterations added to *iters. */
 static int newton(Ctx *c, double z[2], double *lam, int max_iter, double tol, int *iters, KktEval *e) {
     eval_kkt(c, z, *lam, e);
@@ -122,11 +157,15 @@ static int newton(Ctx *c, double z[2], double *lam, int max_iter, double tol, in
         double dz[2], dl;
         double pred = newton_step(c, e, dz, &dl);
         if (!isfinite(dz[0]) || !isfinite(dz[1]) || !isfinite(dl)) return @MODEL_UPPER@_MS_NONFINITE;
-        /* The Newton step is below roundoff: the residual is at its floating-point floor. Accept if that
-         * floor is small (it is ~1e-13 for well-scaled input), otherwise report failure. */
+        /* The residual test can be out of reach in floating point (thin or far shapes: a gradient of 1e4
+         * changes by 1e-7 when z moves by one ulp). The Newton step itself bounds the error then. */
+        if (step_converged(c, e, dz, dl, tol)) {
+            take_step(c, z, lam, dz, dl, e);
+            return finite_all(e->r, 3) ? @MODEL_UPPER@_MS_OK : @MODEL_UPPER@_MS_NONFINITE;
+        }
+        /* The Newton step is below roundoff and does not meet the accuracy: report failure, never guess. */
         if (hypot(dz[0], dz[1]) <= 1e-14 * (fabs(z[0]) + fabs(z[1]) + c->ell) && fabs(dl) <= 1e-13)
-            return kkt_norm(c, e) <= 1e-7 * fmax(1.0, fmax(e->fa, e->fb)) ? @MODEL_UPPER@_MS_OK
-                                                                          : @MODEL_UPPER@_MS_LINE_SEARCH;
+            return @MODEL_UPPER@_MS_LINE_SEARCH;
         double phi0 = fmax(e->fa, e->fb), res0 = kkt_norm(c, e);
 #ifdef MS_TRACE
         fprintf(stderr, "it %d z=(%.6g,%.6g) lam=%.6g fa=%.10g fb=%.10g res=%.3e dz=(%.3g,%.3g) dl=%.3g pred=%.3e\n",
@@ -153,6 +192,16 @@ static int newton(Ctx *c, double z[2], double *lam, int max_iter, double tol, in
             lt = clamp_lam(*lam + t * dl);
             eval_kkt(c, zt, lt, &et);
             if (!finite_all(et.r, 3) || !finite_all(et.j, 9)) return @MODEL_UPPER@_MS_NONFINITE;
+            /* A damped step moves λ by t·dλ only, and λ then lags z for many iterations (thin shapes, λ near
+             * a bound). The least-squares multiplier at the new z is first-order accurate: take it if it
+             * lowers the KKT residual. */
+            KktEval el;
+            double ll = ls_multiplier(&et);
+            eval_kkt(c, zt, ll, &el);
+            if (ll > 1e-3 && ll < 1 - 1e-3 && finite_all(el.r, 3) && finite_all(el.j, 9) &&
+                kkt_norm(c, &el) < kkt_norm(c, &et)) {
+                lt = ll; et = el;
+            }
         }
         z[0] = zt[0]; z[1] = zt[1]; *lam = lt; *e = et;
     }
@@ -184,10 +233,7 @@ static void cold_start(Ctx *c, const double ca[2], const double cb[2], double z[
     z[0] = ca[0] + s * d[0]; z[1] = ca[1] + s * d[1];
     KktEval e;
     eval_kkt(c, z, 0.5, &e);
-    double cc[2] = {e.ga[0] - e.gb[0], e.ga[1] - e.gb[1]}, n2 = cc[0] * cc[0] + cc[1] * cc[1];
-    *lam = n2 > 0 ? clamp_lam(-(e.gb[0] * cc[0] + e.gb[1] * cc[1]) / n2) : 0.5;
-    if (*lam < 1e-3) *lam = 1e-3;
-    if (*lam > 1 - 1e-3) *lam = 1 - 1e-3;
+    *lam = ls_multiplier(&e);
 }
 
 /* Minimise L_λ(z) = λF_A + (1−λ)F_B by damped Newton (strictly convex, smooth). */
@@ -244,6 +290,34 @@ static int dual_solve(Ctx *c, const double ca[2], const double cb[2], double z[2
     return 1;
 }
 
+/* Continuation in κ for saturated LogSumExp functions.
+ *
+ * α* is invariant under a common translation and scaling of the pair (F(s z + t; s θ + t) = F(z; θ)), so
+ * distance and size by themselves do not change the problem; what does is κα: the LSE smooths max_i s_i
+ * over a width 1/κ in α, i.e. a fraction 1/(κα) of the pair's scale in z. Two shapes 1e6 sizes apart at
+ * κ = 1e4 have κα ≈ 1e10: F is piecewise linear to machine precision away from its kinks (its Hessian
+ * underflows to 0) and Newton from a cold start sees no curvature. So when κ·α₀ (α₀ = max(F_A, F_B) at the
+ * cold start, ≥ α*) exceeds KA_SMOOTH, solve first at κ₁ = KA_SMOOTH/α₀, where F is smooth on the pair's
+ * scale, then raise κ by KA_STEP per stage from the previous solution: z*(κ) moves by O(1/κ) per stage,
+ * inside the next stage's Newton basin. Pairs with κ·α₀ ≤ KA_SMOOTH (every pair of the benchmarks) skip it. */
+#define KA_SMOOTH 5e3
+#define KA_STEP 10.0
+static void continuation(Ctx *c, const double ca[2], const double cb[2], double alpha0, double z[2],
+                         double *lam, int max_iter, double tol, int *iters, KktEval *e) {
+    double kappa = c->kappa;
+    if (!(kappa * alpha0 > KA_SMOOTH) || !isfinite(alpha0)) return;
+    c->kappa = KA_SMOOTH / alpha0;
+    cold_start(c, ca, cb, z, lam);
+    while (c->kappa < kappa) {
+        double zs[2] = {z[0], z[1]}, ls = *lam;
+        if (newton(c, z, lam, max_iter, fmax(tol, 1e-8), iters, e) == @MODEL_UPPER@_MS_NONFINITE) {
+            z[0] = zs[0]; z[1] = zs[1]; *lam = ls; /* keep the last finite stage */
+        }
+        c->kappa = fmin(kappa, c->kappa * KA_STEP);
+    }
+    c->kappa = kappa;
+}
+
 /* Solve one pair given packed parameters. out: alpha, z0, z1, lam, iters, residual, flags. */
 static int solve(Ctx *c, const double ca[2], const double cb[2], const double *warm, int max_iter, double tol,
                  double *out, KktEval *e) {
@@ -257,6 +331,9 @@ static int solve(Ctx *c, const double ca[2], const double cb[2], const double *w
     }
     if (st != 0) {
         cold_start(c, ca, cb, z, &lam);
+        double fa, fb;
+        eval_merit(c, z, &fa, &fb);
+        continuation(c, ca, cb, fmax(fa, fb), z, &lam, max_iter, tol, &iters, e);
         st = newton(c, z, &lam, max_iter, tol, &iters, e);
     }
     if (st != 0) {
@@ -300,14 +377,57 @@ static const double ELL_AUX = 0.0;
     if (a_ > @MODEL_UPPER@_WORK_ARG + 1 || r_ > @MODEL_UPPER@_WORK_RES + 1 || i_ > @MODEL_UPPER@_WORK_IW + 1 || \
         w_ > @MODEL_UPPER@_WORK_W + 1) return @MODEL_UPPER@_MS_WORKSPACE; } while (0)
 
-static const double *local_warm(const double *warm, const double o[2], double buf[3]) {
+static const double *local_warm(const double *warm, const double o[2], double s, double buf[3]) {
     if (!warm) return NULL;
-    buf[0] = warm[0] - o[0]; buf[1] = warm[1] - o[1]; buf[2] = warm[2];
+    buf[0] = (warm[0] - o[0]) * s; buf[1] = (warm[1] - o[1]) * s; buf[2] = warm[2];
     return buf;
 }
 
 static double pair_scale(const double *ca, const double *cb, double ra, double rb) {
     return hypot(cb[0] - ca[0], cb[1] - ca[1]) + ra + rb;
+}
+
+/* Normalisation of a pair (the entry points below). α* is invariant under a common translation and scaling
+ * of both shapes: with θ̂ = (θ − o)/L (vertices, ellipse centres), P̂ = L²P (ellipse matrices), F̂(ẑ; θ̂) =
+ * F(o + Lẑ; θ), so α̂* = α*, λ̂* = λ*, z* = o + L ẑ*, and by the chain rule
+ *     dα/dθ = (1/L) dα̂/dθ̂,  dα/dc = (1/L) dα̂/dĉ,  dα/dP = L² dα̂/dP̂,
+ *     dz/dθ = dẑ/dθ̂,         dz/dc = dẑ/dĉ,        dz/dP = L³ dẑ/dP̂   (at the optimum).
+ * The solve runs on the normalised pair: o is the midpoint of the centres, L the power of two nearest
+ * above the pair scale |c_B − c_A| + r_A + r_B (size and distance). A power of two makes the scaling exact
+ * in floating point, so the iterates are the scaled iterates of the raw pair (no roundoff is added), while
+ * lengths, squared lengths (edge cross products, Hessians ~ 1/L²) and every tolerance stay O(1): shapes
+ * of 1e-150 m or 1e150 m neither underflow nor overflow. */
+static double pow2_above(double x) {
+    int ex;
+    (void)frexp(isfinite(x) && x > 0 ? x : 1.0, &ex);
+    return ldexp(1.0, ex);
+}
+
+static void scale_poly(@MODEL@_poly *p, double s) {
+    for (int q = 0; q < 2 * NMAX; ++q) p->th[q] *= s;
+    p->center[0] *= s; p->center[1] *= s; p->radius *= s;
+}
+
+/* Ellipse (c, P) in the normalised frame: ĉ = (c − o)·s, P̂ = P/s² with s = 1/L. */
+static void scale_ellipse(double e[5], const double o[2], double s, double center[2], double *radius) {
+    e[0] = (e[0] - o[0]) * s; e[1] = (e[1] - o[1]) * s;
+    e[2] /= s * s; e[3] /= s * s; e[4] /= s * s;
+    center[0] = e[0]; center[1] = e[1]; *radius *= s;
+}
+
+/* Back to the caller's frame: z* = o + L ẑ*; dα/dθ (polygon vertices, n_poly vertices) times 1/L. */
+static void unscale_out(double *out, const double o[2], double L) {
+    out[1] = out[1] * L + o[0]; out[2] = out[2] * L + o[1];
+}
+
+static void unscale_grad(double *g, int n, double s) {
+    if (g) for (int k = 0; k < n; ++k) g[k] *= s;
+}
+
+/* An ellipse's (c, P) gradients and (2, 5) dz rows back to the caller's frame (see above). */
+static void unscale_ellipse_sens(double *g, double *dz, double L) {
+    if (g) { g[0] /= L; g[1] /= L; g[2] *= L * L; g[3] *= L * L; g[4] *= L * L; }
+    if (dz) for (int r = 0; r < 2; ++r) for (int k = 2; k < 5; ++k) dz[5 * r + k] *= L * L * L;
 }
 
 int @MODEL@_min_scaling_pp(const double *va, int na, const double *vb, int nb, double kappa,
@@ -322,20 +442,23 @@ int @MODEL@_min_scaling_pp(const double *va, int na, const double *vb, int nb, d
     if ((code = @MODEL@_prep_polygon(vb, nb, &pb))) return -20 - code;
     double o[2] = {0.5 * (pa.center[0] + pb.center[0]), 0.5 * (pa.center[1] + pb.center[1])}, wb[3];
     @MODEL@_shift_poly(&pa, o); @MODEL@_shift_poly(&pb, o);
+    double L = pow2_above(pair_scale(pa.center, pb.center, pa.radius, pb.radius)), s = 1.0 / L;
+    scale_poly(&pa, s); scale_poly(&pb, s);
     double prepa[@MODEL_UPPER@_NPREP], prepb[@MODEL_UPPER@_NPREP];
     @MODEL@_poly_constants(&pa, prepa); @MODEL@_poly_constants(&pb, prepb);
     Ctx c = {@MODEL@_pp_merit, @MODEL@_pp_kkt, @MODEL@_pp_sens, @MODEL@_pp_envelope,
              pa.th, pa.mask, pb.th, pb.mask, kappa, pair_scale(pa.center, pb.center, pa.radius, pb.radius),
              prepa, prepb};
     KktEval e;
-    int st = solve(&c, pa.center, pb.center, local_warm(warm, o, wb), max_iter, tol, out, &e);
+    int st = solve(&c, pa.center, pb.center, local_warm(warm, o, s, wb), max_iter, tol, out, &e);
     if (st == 0 && (grad_a || grad_b || dz_a || dz_b)) {
         double ga[2 * NMAX], gb[2 * NMAX], dza[4 * NMAX], dzb[4 * NMAX];
         eval_sens(&c, out, ga, gb, dza, dzb, dz_a || dz_b, 0);
         @MODEL@_fold_poly(&pa, ga, dza, grad_a, dz_a);
         @MODEL@_fold_poly(&pb, gb, dzb, grad_b, dz_b);
+        unscale_grad(grad_a, 2 * na, s); unscale_grad(grad_b, 2 * nb, s);
     }
-    out[1] += o[0]; out[2] += o[1];
+    unscale_out(out, o, L);
     return st;
 }
 
@@ -352,13 +475,17 @@ int @MODEL@_min_scaling_pe(const double *va, int na, const double *ell_b, double
     if ((code = @MODEL@_prep_ellipse(ell_b, cb, &rb))) return -20 - code;
     double o[2] = {0.5 * (pa.center[0] + cb[0]), 0.5 * (pa.center[1] + cb[1])}, wb[3], eb[5];
     @MODEL@_shift_poly(&pa, o);
-    memcpy(eb, ell_b, sizeof eb); eb[0] -= o[0]; eb[1] -= o[1]; cb[0] -= o[0]; cb[1] -= o[1];
+    double cl[2] = {cb[0] - o[0], cb[1] - o[1]};
+    double L = pow2_above(pair_scale(pa.center, cl, pa.radius, rb)), s = 1.0 / L;
+    scale_poly(&pa, s);
+    memcpy(eb, ell_b, sizeof eb);
+    scale_ellipse(eb, o, s, cb, &rb);
     double prepa[@MODEL_UPPER@_NPREP];
     @MODEL@_poly_constants(&pa, prepa);
     Ctx c = {@MODEL@_pe_merit, @MODEL@_pe_kkt, @MODEL@_pe_sens, @MODEL@_pe_envelope,
              pa.th, pa.mask, eb, &ELL_AUX, kappa, pair_scale(pa.center, cb, pa.radius, rb), prepa, eb};
     KktEval e;
-    int st = solve(&c, pa.center, cb, local_warm(warm, o, wb), max_iter, tol, out, &e);
+    int st = solve(&c, pa.center, cb, local_warm(warm, o, s, wb), max_iter, tol, out, &e);
     if (st == 0 && (grad_a || grad_b || dz_a || dz_b)) {
         double ga[2 * NMAX], gb[5], dza[4 * NMAX], dzb[10];
         eval_sens(&c, out, ga, gb, dza, dzb, dz_a || dz_b, 0);
@@ -367,8 +494,10 @@ int @MODEL@_min_scaling_pe(const double *va, int na, const double *ell_b, double
             if (grad_b) grad_b[k] = gb[k];
             if (dz_b) { dz_b[k] = dzb[2 * k]; dz_b[5 + k] = dzb[2 * k + 1]; }
         }
+        unscale_grad(grad_a, 2 * na, s);
+        unscale_ellipse_sens(grad_b, dz_b, L);
     }
-    out[1] += o[0]; out[2] += o[1];
+    unscale_out(out, o, L);
     return st;
 }
 
@@ -382,13 +511,13 @@ int @MODEL@_min_scaling_ee(const double *ell_a, const double *ell_b, double kapp
     if ((code = @MODEL@_prep_ellipse(ell_b, cb, &rb))) return -20 - code;
     if (!isfinite(kappa)) kappa = 1.0; /* unused by ellipses */
     double o[2] = {0.5 * (ca[0] + cb[0]), 0.5 * (ca[1] + cb[1])}, wb[3], ea[5], eb[5];
+    double L = pow2_above(pair_scale(ca, cb, ra, rb)), s = 1.0 / L;
     memcpy(ea, ell_a, sizeof ea); memcpy(eb, ell_b, sizeof eb);
-    ea[0] -= o[0]; ea[1] -= o[1]; eb[0] -= o[0]; eb[1] -= o[1];
-    ca[0] -= o[0]; ca[1] -= o[1]; cb[0] -= o[0]; cb[1] -= o[1];
+    scale_ellipse(ea, o, s, ca, &ra); scale_ellipse(eb, o, s, cb, &rb);
     Ctx c = {@MODEL@_ee_merit, @MODEL@_ee_kkt, @MODEL@_ee_sens, @MODEL@_ee_envelope,
              ea, &ELL_AUX, eb, &ELL_AUX, kappa, pair_scale(ca, cb, ra, rb), ea, eb};
     KktEval e;
-    int st = solve(&c, ca, cb, local_warm(warm, o, wb), max_iter, tol, out, &e);
+    int st = solve(&c, ca, cb, local_warm(warm, o, s, wb), max_iter, tol, out, &e);
     if (st == 0 && (grad_a || grad_b || dz_a || dz_b)) {
         double ga[5], gb[5], dza[10], dzb[10];
         eval_sens(&c, out, ga, gb, dza, dzb, dz_a || dz_b, 0);
@@ -398,8 +527,10 @@ int @MODEL@_min_scaling_ee(const double *ell_a, const double *ell_b, double kapp
             if (dz_a) { dz_a[k] = dza[2 * k]; dz_a[5 + k] = dza[2 * k + 1]; }
             if (dz_b) { dz_b[k] = dzb[2 * k]; dz_b[5 + k] = dzb[2 * k + 1]; }
         }
+        unscale_ellipse_sens(grad_a, dz_a, L);
+        unscale_ellipse_sens(grad_b, dz_b, L);
     }
-    out[1] += o[0]; out[2] += o[1];
+    unscale_out(out, o, L);
     return st;
 }
 
@@ -428,13 +559,16 @@ int @MODEL@_min_scaling_pp_kkt_sensitivity(const double *va, int na, const doubl
     if ((code = @MODEL@_prep_polygon(vb, nb, &pb))) return -20 - code;
     double o[2] = {0.5 * (pa.center[0] + pb.center[0]), 0.5 * (pa.center[1] + pb.center[1])};
     @MODEL@_shift_poly(&pa, o); @MODEL@_shift_poly(&pb, o);
+    double L = pow2_above(pair_scale(pa.center, pb.center, pa.radius, pb.radius)), s = 1.0 / L;
+    scale_poly(&pa, s); scale_poly(&pb, s);
     Ctx c = {@MODEL@_pp_merit, @MODEL@_pp_kkt, @MODEL@_pp_sens, @MODEL@_pp_envelope,
              pa.th, pa.mask, pb.th, pb.mask, kappa, 1.0, NULL, NULL};
-    double out[4] = {0, zl[0] - o[0], zl[1] - o[1], zl[2]};
+    double out[4] = {0, (zl[0] - o[0]) * s, (zl[1] - o[1]) * s, zl[2]};
     double ga[2 * NMAX], gb[2 * NMAX], dza[4 * NMAX], dzb[4 * NMAX];
     eval_sens(&c, out, ga, gb, dza, dzb, 1, 1);
     @MODEL@_fold_poly(&pa, ga, dza, grad_a, dz_a);
     @MODEL@_fold_poly(&pb, gb, dzb, grad_b, dz_b);
+    unscale_grad(grad_a, 2 * na, s); unscale_grad(grad_b, 2 * nb, s);
     return 0;
 }
 
