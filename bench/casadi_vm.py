@@ -2,14 +2,14 @@
 
 What is measured: a line-by-line Python port of ``solve``/``newton``/``cold_start`` of
 ``codegen/csrc/min_scaling.c`` (regula-falsi cold start on the centre segment, κ continuation for saturated
-pairs, safeguarded Newton with the full-step test, merit backtracking and the least-squares multiplier
-after damped steps, the residual and Newton-step accuracy tests, warm start with cold restart, envelope
-gradients), whose every function evaluation calls the CasADi ``Function`` objects ``dpcbf_pp_merit``/``dpcbf_pp_kkt``/``dpcbf_pp_envelope``
-of :func:`codegen.min_scaling.pair_functions` (and ``dpcbf_poly_prep`` once per polygon and solve, when the
-per-iteration functions take prepared constants) in CasADi's SX virtual machine. Inputs are bound by name,
-so the port follows signature changes of the generated functions. The port has no dual fallback
-(a solve that would need it counts as not converged). Per-solve wall time includes the Python loop; the
-number of function evaluations per solve is reported alongside. The C driver's normalisation of the pair
+pairs, safeguarded Newton with the full-step test, merit backtracking and the multiplier update after damped
+steps, the residual and Newton-step accuracy tests, warm start with cold restart, envelope gradients), whose
+every function evaluation calls the CasADi ``Function`` objects ``dpcbf_pp_merit``/``dpcbf_pp_kkt``/
+``dpcbf_pp_envelope`` of :func:`codegen.min_scaling.pair_functions` (and ``dpcbf_poly_prep`` once per polygon
+and solve, when the per-iteration functions take prepared constants) in CasADi's SX virtual machine. Inputs
+are bound by name, so the port follows signature changes of the generated functions. The port has no dual
+fallback (a solve that would need it counts as not converged). Per-solve wall time includes the Python loop;
+the number of function evaluations per solve is reported alongside. The C driver's normalisation of the pair
 by a power of two is exact in floating point, so the port, which skips it, follows the same iterates.
 """
 
@@ -153,7 +153,7 @@ class CasadiVmSolver:
 
     def _step_converged(self, e: _Kkt, dz0: float, dz1: float, dl: float, tol: float) -> bool:
         da = abs(e.fa - e.fb) + max(abs(e.ga[0] * dz0 + e.ga[1] * dz1), abs(e.gb[0] * dz0 + e.gb[1] * dz1))
-        small = 1e-3 * math.sqrt(tol)
+        small = math.sqrt(tol)
         return (da <= tol * max(1.0, abs(max(e.fa, e.fb))) and abs(dl) <= small
                 and math.hypot(dz0, dz1) <= small * self._ell)
 
@@ -197,11 +197,13 @@ class CasadiVmSolver:
                 et = self._kkt((zt[0], zt[1]), lt)
                 if not (_finite(*et.r) and np.isfinite(et.j).all()):
                     return False, z, lam, iters, e
-                ll = _ls_multiplier(et)  # the least-squares multiplier after a damped step
-                el = self._kkt((zt[0], zt[1]), ll)
-                if (1e-3 < ll < 1 - 1e-3 and _finite(*el.r) and bool(np.isfinite(el.j).all())
-                        and self._norm(el) < self._norm(et)):
-                    lt, et = ll, el
+                # after a damped step: the full λ step or the least-squares multiplier, if either is better
+                for k, cand in enumerate((_clamp(lam + dl), _ls_multiplier(et))):
+                    if k == 1 and not 1e-3 < cand < 1 - 1e-3:
+                        continue
+                    el = self._kkt((zt[0], zt[1]), cand)
+                    if _finite(*el.r) and bool(np.isfinite(el.j).all()) and self._norm(el) < self._norm(et):
+                        lt, et = cand, el
             z, lam, e = zt, lt, et
         return self._converged(e, lam, tol), z, lam, iters, e
 

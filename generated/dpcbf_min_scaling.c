@@ -131,13 +131,14 @@ static double ls_multiplier(const KktEval *e) {
  * is at most |F_A − F_B| + max(|∇F_A·dz|, |∇F_B·dz|) to first order. Both terms are dimensionless and
  * invariant under a common translation, scaling and rotation of the pair (and under any affine map of z):
  * unlike the gradient residual they do not grow with the anisotropy or the distance of the shapes.
- * Converged: that α error ≤ tol·max(1, α), and z and λ (which the gradients use) move by at most 1e-3·√tol
- * (z relative to the pair's length scale ℓ). */
+ * Converged: that α error ≤ tol·max(1, α), and z and λ (which the gradients use) move by at most √tol
+ * (z relative to the pair's length scale ℓ): the gradients are then accurate to about √tol relative. √tol,
+ * not tol: the λ and z steps at the floating-point floor are roundoff of the huge gradients of thin shapes. */
 static int step_converged(const Ctx *c, const KktEval *e, const double dz[2], double dl, double tol) {
     double phi = fmax(e->fa, e->fb);
     double da = fabs(e->fa - e->fb) + fmax(fabs(e->ga[0] * dz[0] + e->ga[1] * dz[1]),
                                            fabs(e->gb[0] * dz[0] + e->gb[1] * dz[1]));
-    double small = 1e-3 * sqrt(tol);
+    double small = sqrt(tol);
     return da <= tol * fmax(1.0, fabs(phi)) && fabs(dl) <= small && hypot(dz[0], dz[1]) <= small * c->ell;
 }
 
@@ -148,7 +149,7 @@ static void take_step(Ctx *c, double z[2], double *lam, const double dz[2], doub
 }
 
 /* Safeguarded Newton from (z, lam). Returns status; iterations added to *iters. */
-static int newton(Ctx *c, double z[2], double *lam, int max_iter, double tol, int *iters, KktEval *e) {
+static int newton(Ctx *c, double z[2], double *lam, int max_iter, double tol, int *iters, KktEval *e, int ftb) {
     eval_kkt(c, z, *lam, e);
     if (!finite_all(e->r, 3) || !finite_all(e->j, 9)) return DPCBF_MS_NONFINITE;
     for (int it = 0; it < max_iter; ++it) {
@@ -157,6 +158,12 @@ static int newton(Ctx *c, double z[2], double *lam, int max_iter, double tol, in
         double dz[2], dl;
         double pred = newton_step(c, e, dz, &dl);
         if (!isfinite(dz[0]) || !isfinite(dz[1]) || !isfinite(dl)) return DPCBF_MS_NONFINITE;
+        /* ftb (the polish after the dual fallback, whose λ is accurate): a step that would throw λ out of
+         * (0, 1) (clamped, the multiplier is lost for good) is shortened to go half way to the bound. */
+        if (ftb && (*lam + dl >= 1.0 || *lam + dl <= 0.0)) {
+            double f = 0.5 * (dl > 0 ? 1.0 - *lam : *lam) / fabs(dl);
+            dz[0] *= f; dz[1] *= f; dl *= f; pred *= f * f;
+        }
         /* The residual test can be out of reach in floating point (thin or far shapes: a gradient of 1e4
          * changes by 1e-7 when z moves by one ulp). The Newton step itself bounds the error then. */
         if (step_converged(c, e, dz, dl, tol)) {
@@ -193,14 +200,16 @@ static int newton(Ctx *c, double z[2], double *lam, int max_iter, double tol, in
             eval_kkt(c, zt, lt, &et);
             if (!finite_all(et.r, 3) || !finite_all(et.j, 9)) return DPCBF_MS_NONFINITE;
             /* A damped step moves λ by t·dλ only, and λ then lags z for many iterations (thin shapes, λ near
-             * a bound). The least-squares multiplier at the new z is first-order accurate: take it if it
-             * lowers the KKT residual. */
-            KktEval el;
-            double ll = ls_multiplier(&et);
-            eval_kkt(c, zt, ll, &el);
-            if (ll > 1e-3 && ll < 1 - 1e-3 && finite_all(el.r, 3) && finite_all(el.j, 9) &&
-                kkt_norm(c, &el) < kkt_norm(c, &et)) {
-                lt = ll; et = el;
+             * a bound); the merit does not depend on λ. So also try the full λ step and the least-squares
+             * multiplier at the new z (first-order accurate), and keep the λ of the lowest KKT residual. */
+            double cand[2] = {clamp_lam(*lam + dl), ls_multiplier(&et)};
+            for (int k = 0; k < 2; ++k) {
+                if (k == 1 && !(cand[1] > 1e-3 && cand[1] < 1 - 1e-3)) continue;
+                KktEval el;
+                eval_kkt(c, zt, cand[k], &el);
+                if (finite_all(el.r, 3) && finite_all(el.j, 9) && kkt_norm(c, &el) < kkt_norm(c, &et)) {
+                    lt = cand[k]; et = el;
+                }
             }
         }
         z[0] = zt[0]; z[1] = zt[1]; *lam = lt; *e = et;
@@ -310,7 +319,7 @@ static void continuation(Ctx *c, const double ca[2], const double cb[2], double 
     cold_start(c, ca, cb, z, lam);
     while (c->kappa < kappa) {
         double zs[2] = {z[0], z[1]}, ls = *lam;
-        if (newton(c, z, lam, max_iter, fmax(tol, 1e-8), iters, e) == DPCBF_MS_NONFINITE) {
+        if (newton(c, z, lam, max_iter, fmax(tol, 1e-8), iters, e, 0) == DPCBF_MS_NONFINITE) {
             z[0] = zs[0]; z[1] = zs[1]; *lam = ls; /* keep the last finite stage */
         }
         c->kappa = fmin(kappa, c->kappa * KA_STEP);
@@ -326,7 +335,7 @@ static int solve(Ctx *c, const double ca[2], const double cb[2], const double *w
     if (warm && finite_all(warm, 3) && warm[2] > 0 && warm[2] < 1) {
         z[0] = warm[0]; z[1] = warm[1]; lam = warm[2];
         flags |= DPCBF_FLAG_WARM;
-        st = newton(c, z, &lam, max_iter, tol, &iters, e);
+        st = newton(c, z, &lam, max_iter, tol, &iters, e, 0);
         if (st != 0) flags |= DPCBF_FLAG_COLD_RESTART;
     }
     if (st != 0) {
@@ -334,7 +343,7 @@ static int solve(Ctx *c, const double ca[2], const double cb[2], const double *w
         double fa, fb;
         eval_merit(c, z, &fa, &fb);
         continuation(c, ca, cb, fmax(fa, fb), z, &lam, max_iter, tol, &iters, e);
-        st = newton(c, z, &lam, max_iter, tol, &iters, e);
+        st = newton(c, z, &lam, max_iter, tol, &iters, e, 0);
     }
     if (st != 0) {
         flags |= DPCBF_FLAG_DUAL_FALLBACK;
@@ -343,7 +352,7 @@ static int solve(Ctx *c, const double ca[2], const double cb[2], const double *w
                 eval_kkt(c, z, lam, e);
                 st = 0;
             } else {
-                st = newton(c, z, &lam, max_iter, tol, &iters, e);
+                st = newton(c, z, &lam, max_iter, tol, &iters, e, 1);
             }
         }
     }

@@ -19,8 +19,8 @@ MARGIN = 2  # iterations a pair may exceed its pin by (roundoff-level changes of
 
 # (kind, seed, κ) → Newton iterations. "pp": tests/shapes.random_pair(default_rng(seed)) at κ = 10 and 50;
 # "pe": a random polygon of size 1 against the ellipse c ∈ [−4, 4]², P = [[2, 0.3], [0.3, 1]] at κ = 15.
-_PP = {0: (4, 4), 1: (11, 9), 2: (4, 9), 3: (5, 7), 4: (7, 8), 5: (3, 4), 6: (4, 6), 7: (5, 5), 8: (13, 14),
-       9: (8, 6), 10: (5, 8), 11: (10, 11)}
+_PP = {0: (4, 4), 1: (11, 9), 2: (4, 9), 3: (5, 6), 4: (7, 8), 5: (3, 4), 6: (4, 6), 7: (5, 5), 8: (13, 14),
+       9: (7, 6), 10: (4, 8), 11: (7, 11)}
 _PE = {0: 4, 1: 5, 2: 3, 3: 5, 4: 3, 5: 3, 6: 4, 7: 4, 8: 6, 9: 3}
 PINNED: dict[tuple[str, int, float], int] = {
     **{("pp", s, k): n for s, ns in _PP.items() for k, n in zip((10.0, 50.0), ns, strict=True)},
