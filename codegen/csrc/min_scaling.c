@@ -9,14 +9,15 @@
  *  - Newton step on (z, λ) by block elimination of N = [[M, c], [cᵀ, 0]] (eq. 12), M floored to be SPD.
  *  - Step acceptance: the full step if it halves the KKT residual (avoids the Maratos effect), otherwise
  *    backtracking on φ(z) = max(F_A, F_B), an exact penalty for the problem when λ ∈ [0, 1]; after a damped
- *    step λ is replaced by the least-squares multiplier if that lowers the residual.
+ *    step λ takes the full Newton step or the least-squares multiplier if either lowers the residual.
  *  - Converged: the scaled KKT residual meets tol, or the Newton step shows α accurate to tol·max(1, α)
  *    (step_converged: the residual test is out of floating-point reach for thin or far shapes). Anything
  *    else is reported as not converged, never accepted at a loose floor.
  *  - The pair is normalised (translation to the centres' midpoint, a power-of-two scale, see below) and
  *    pairs with a saturated LSE (κα ≫ 1: far apart or very sharp) are solved by continuation in κ.
  *  - If Newton fails (warm start first retried cold), maximise the concave dual g(λ) = min_z λF_A+(1−λ)F_B
- *    by bracketing on g'(λ) = F_A − F_B with damped Newton inner solves, then polish with Newton.
+ *    by bracketing on g'(λ) = F_A − F_B with damped Newton inner solves, then polish with Newton (its λ
+ *    steps kept inside (0, 1) by a fraction-to-the-boundary rule).
  */
 #include <math.h>
 #include <string.h>
