@@ -127,6 +127,12 @@ static double ls_multiplier(const KktEval *e) {
     return l < LAM_COLD ? LAM_COLD : (l > 1 - LAM_COLD ? 1 - LAM_COLD : l);
 }
 
+/* kkt_norm at the same z with multiplier l instead of the one e was evaluated with. */
+static double lam_residual(const Ctx *c, const KktEval *e, double l) {
+    return c->ell * hypot(e->gb[0] + l * (e->ga[0] - e->gb[0]), e->gb[1] + l * (e->ga[1] - e->gb[1])) +
+           fabs(e->fa - e->fb);
+}
+
 /* Accuracy from the Newton step (dz, dλ) at a point near the optimum. Newton converges quadratically there,
  * so the distance to the KKT point is the step up to second order, and the error of α = max(F_A, F_B)(z)
  * is at most |F_A − F_B| + max(|∇F_A·dz|, |∇F_B·dz|) to first order. Both terms are dimensionless and
@@ -201,15 +207,22 @@ static int newton(Ctx *c, double z[2], double *lam, int max_iter, double tol, in
             eval_kkt(c, zt, lt, &et);
             if (!finite_all(et.r, 3) || !finite_all(et.j, 9)) return @MODEL_UPPER@_MS_NONFINITE;
             /* A damped step moves λ by t·dλ only, and λ then lags z for many iterations (thin shapes, λ near
-             * a bound); the merit does not depend on λ. So also try the full λ step and the least-squares
-             * multiplier at the new z (first-order accurate), and keep the λ of the lowest KKT residual. */
-            double cand[2] = {clamp_lam(*lam + dl), ls_multiplier(&et)};
+             * a bound); the merit does not depend on λ. So also consider the full λ step and the least-squares
+             * multiplier at the new z (first-order accurate) and keep the λ of the lowest KKT residual. The
+             * residual is affine in λ at fixed z (r₁ = ∇F_B + λ(∇F_A − ∇F_B), r₂ = F_A − F_B), so the choice
+             * needs no evaluation; only the Jacobian is re-evaluated, if λ changes. */
+            double cand[2] = {clamp_lam(*lam + dl), ls_multiplier(&et)}, best = lt;
+            double rbest = lam_residual(c, &et, lt);
             for (int k = 0; k < 2; ++k) {
                 if (k == 1 && !(cand[1] > 1e-3 && cand[1] < 1 - 1e-3)) continue;
+                double rk = lam_residual(c, &et, cand[k]);
+                if (rk < rbest) { rbest = rk; best = cand[k]; }
+            }
+            if (best != lt) {
                 KktEval el;
-                eval_kkt(c, zt, cand[k], &el);
+                eval_kkt(c, zt, best, &el);
                 if (finite_all(el.r, 3) && finite_all(el.j, 9) && kkt_norm(c, &el) < kkt_norm(c, &et)) {
-                    lt = cand[k]; et = el;
+                    lt = best; et = el;
                 }
             }
         }
@@ -218,8 +231,9 @@ static int newton(Ctx *c, double z[2], double *lam, int max_iter, double tol, in
     return converged(c, e, *lam, tol) ? @MODEL_UPPER@_MS_OK : @MODEL_UPPER@_MS_MAX_ITER;
 }
 
-/* Cold start: F_A = F_B on the segment between the centres, λ by least squares. */
-static void cold_start(Ctx *c, const double ca[2], const double cb[2], double z[2], double *lam) {
+/* Cold start: F_A = F_B on the segment between the centres, λ by least squares; returns max(F_A, F_B) there
+ * (≥ α*). */
+static double cold_start(Ctx *c, const double ca[2], const double cb[2], double z[2], double *lam) {
     double d[2] = {cb[0] - ca[0], cb[1] - ca[1]};
     double s0 = 0.0, s1 = 1.0, fa, fb, p, p0, p1;
     eval_merit(c, ca, &fa, &fb); p0 = fa - fb;
@@ -244,6 +258,7 @@ static void cold_start(Ctx *c, const double ca[2], const double cb[2], double z[
     KktEval e;
     eval_kkt(c, z, 0.5, &e);
     *lam = ls_multiplier(&e);
+    return fmax(e.fa, e.fb);
 }
 
 /* Minimise L_λ(z) = λF_A + (1−λ)F_B by damped Newton (strictly convex, smooth). */
@@ -340,10 +355,8 @@ static int solve(Ctx *c, const double ca[2], const double cb[2], const double *w
         if (st != 0) flags |= @MODEL_UPPER@_FLAG_COLD_RESTART;
     }
     if (st != 0) {
-        cold_start(c, ca, cb, z, &lam);
-        double fa, fb;
-        eval_merit(c, z, &fa, &fb);
-        continuation(c, ca, cb, fmax(fa, fb), z, &lam, max_iter, tol, &iters, e);
+        double alpha0 = cold_start(c, ca, cb, z, &lam);
+        continuation(c, ca, cb, alpha0, z, &lam, max_iter, tol, &iters, e);
         st = newton(c, z, &lam, max_iter, tol, &iters, e, 0);
     }
     if (st != 0) {
