@@ -38,12 +38,15 @@ class MinScaling:
     iterations : int
         Newton iterations (all phases).
     converged : bool
-        The scaled KKT residual (eq. 10b–d) met the tolerance; then α* is accurate to about ``tol``
-        relative (see ``converged()`` in ``codegen/csrc/min_scaling.c``).
+        α* is accurate to ``tol``·max(1, α*): either the scaled KKT residual (eqs. 10b–d) met ``tol``, or
+        the last Newton step bounds the error of α by ``tol``·max(1, α) and moves z (relative to the pair's
+        scale) and λ by at most √tol, so the gradients are accurate to about √tol relative (thin or far
+        shapes, whose residual cannot reach ``tol`` in floating point). Anything else is ``False``; see
+        ``converged``/``step_converged`` in ``codegen/csrc/min_scaling.c``.
     status : str
         ``converged``, ``max_iter``, ``line_search_failed``, ``non_finite`` or ``workspace``.
     residual : float
-        Final scaled KKT residual.
+        Final scaled KKT residual (above ``tol`` when the Newton-step test established convergence).
     flags : int
         Bits: 1 warm start used, 2 warm start failed and cold restart, 4 dual fallback, 8 boundary λ.
     solve_time : float
