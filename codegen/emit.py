@@ -168,7 +168,7 @@ def generate(out_dir: Path, cfg: CodegenConfig | None = None, artifact: Artifact
     else:  # a robot model: generated functions only, no driver structs
         driver_sources = []
     c_sources = sorted(p.name for p in out_dir.glob("*.c"))
-    (out_dir / "Makefile").write_text(makefile(cfg, c_sources, driver_sources, DRIVER_DIR))
+    (out_dir / "Makefile").write_text(makefile(cfg, c_sources, driver_sources, DRIVER_DIR, digest))
     for p in sorted([*out_dir.glob("*.[ch]"), out_dir / "Makefile"]):
         files[p.name] = _sha256(p.read_bytes())
 

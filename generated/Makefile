@@ -14,6 +14,7 @@ all: $(OUT)/libdpcbf.so
 
 $(OUT)/libdpcbf.so: $(GEN_SRC) $(DRV_SRC) $(wildcard *.h) $(wildcard $(CSRC)/*.h)
 	$(CC) $(CFLAGS) -I. -I$(CSRC) $(GEN_SRC) $(DRV_SRC) -o $@ $(LIBS)
+	printf '{"stamp_version": 1, "library": "%s", "size": %s, "sha256": "%s", "manifest_hash": "6bd5ad1b78a1ce6a2b543e3500d083c355979486d491b4c577f72d04d51fbe24", "compiler": "%s", "cflags": []}\n' libdpcbf.so $$(wc -c < $@) $$(sha256sum $@ | cut -d' ' -f1) "$(CC)" > $@.stamp.json
 
 clean:
-	rm -f $(OUT)/libdpcbf.so
+	rm -f $(OUT)/libdpcbf.so $(OUT)/libdpcbf.so.stamp.json

@@ -4,6 +4,6 @@
 DPCBF_EXPORT const char* dpcbf_franka_manifest_hash(void);
 DPCBF_EXPORT int dpcbf_franka_sizeof_casadi_int(void);
 DPCBF_EXPORT int dpcbf_franka_sizeof_casadi_real(void);
-const char* dpcbf_franka_manifest_hash(void) { return "2c395ffbe652dfda3bfedc246cf33b1626d930834d467a411566fead5fa6ba64"; }
+const char* dpcbf_franka_manifest_hash(void) { return "ea1d1075b4043fdb5a4dd0eeaac521817316ba3493de63ca9a7d0ea484cb7be1"; }
 int dpcbf_franka_sizeof_casadi_int(void) { return (int)sizeof(casadi_int); }
 int dpcbf_franka_sizeof_casadi_real(void) { return (int)sizeof(casadi_real); }
