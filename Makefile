@@ -69,8 +69,9 @@ sim: build  ## Simulations 1 and 2 with/without the CBF (+ a stress case): figur
 bench: build  ## benchmarks: writes out/bench/bench.json and a table
 	$(PY) -m bench --out $(OUT)/bench
 
-lint: $(STAMP)  ## ruff check
+lint: $(STAMP)  ## ruff check, then mypy (strict on runtime/)
 	$(PY) -m ruff check codegen runtime sims tests bench
+	$(PY) -m mypy runtime
 
 check-generated: $(STAMP)  ## regenerate into a temp folder and fail on any difference from generated/
 	@tmp=$$(mktemp -d) && $(PY) -m codegen --out $$tmp >/dev/null && \

@@ -128,10 +128,12 @@ def distance_rate(
     """
     if res.overlapping or res.distance <= 0.0:
         return 0.0
-    ax, ay = res.point_a[0] - pos_a[0], res.point_a[1] - pos_a[1]
-    bx, by = res.point_b[0] - pos_b[0], res.point_b[1] - pos_b[1]
-    dvx = (vel_b[0] - heading_rate_b * by) - (vel_a[0] - heading_rate_a * ay)
-    dvy = (vel_b[1] + heading_rate_b * bx) - (vel_a[1] + heading_rate_a * ax)
+    ra, rb = np.asarray(pos_a, dtype=np.float64), np.asarray(pos_b, dtype=np.float64)
+    va, vb = np.asarray(vel_a, dtype=np.float64), np.asarray(vel_b, dtype=np.float64)
+    ax, ay = res.point_a[0] - ra[0], res.point_a[1] - ra[1]
+    bx, by = res.point_b[0] - rb[0], res.point_b[1] - rb[1]
+    dvx = (vb[0] - heading_rate_b * by) - (va[0] - heading_rate_a * ay)
+    dvy = (vb[1] + heading_rate_b * bx) - (va[1] + heading_rate_a * ax)
     nx = res.point_b[0] - res.point_a[0]
     ny = res.point_b[1] - res.point_a[1]
     return float((nx * dvx + ny * dvy) / res.distance)

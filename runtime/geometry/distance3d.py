@@ -122,7 +122,7 @@ class PairDistance:
         vx, vy, vz = np.asarray(v_rel, dtype=float).tolist()
         sa = _spin(dist.point_a, pos_a, omega_a)
         sb = _spin(dist.point_b, pos_b, omega_b)
-        return nx * (vx + sb[0] - sa[0]) + ny * (vy + sb[1] - sa[1]) + nz * (vz + sb[2] - sa[2])
+        return float(nx * (vx + sb[0] - sa[0]) + ny * (vy + sb[1] - sa[1]) + nz * (vz + sb[2] - sa[2]))
 
     def rate_finite_difference(self, pos_a: Array, rot_a: Array, vel_a: Array, omega_a: Array | None,
                                pos_b: Array, rot_b: Array, vel_b: Array, omega_b: Array | None,

@@ -39,7 +39,7 @@ def world_vertices(body: Array, position: ArrayLike, heading: float) -> Array:
     """World vertices p + R(θ) v of body-frame vertices ``body`` (N, 2) [m]; keeps the winding."""
     c, s = math.cos(heading), math.sin(heading)
     # body @ Rᵀ, with Rᵀ built inline: cheaper than rotation() for the per-step path.
-    out = body @ np.array([[c, s], [-s, c]])
+    out = body @ np.array([[c, s], [-s, c]], dtype=np.float64)
     out += np.asarray(position, dtype=float)
     return out
 

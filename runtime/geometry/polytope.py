@@ -86,10 +86,10 @@ class ConvexPolytope:
                 "too many points for the facet search; pass the polytope's vertices only",
                 n=p.shape[0], max=MAX_INPUT_POINTS,
             )
-        keep, faces, normals, offsets = _facets(p)
+        keep, faces_in, normals, offsets = _facets(p)
         verts = p[keep]
         remap = {int(old): new for new, old in enumerate(keep)}
-        faces = tuple(np.array([remap[int(i)] for i in f], dtype=np.intp) for f in faces)
+        faces = tuple(np.array([remap[int(i)] for i in f], dtype=np.intp) for f in faces_in)
         volume, centroid = _volume_centroid(verts, faces)
         return cls(
             vertices=verts - centroid,
@@ -149,12 +149,14 @@ class ConvexPolytope:
 
     def world_vertices(self, position: ArrayLike, rotation: ArrayLike) -> Array:
         """Vertices in W, p_k = r + R q_k [m], for pose (r, ᵂR_body)."""
-        return np.asarray(position, dtype=float) + self.vertices @ np.asarray(rotation, dtype=float).T
+        rot = np.asarray(rotation, dtype=np.float64)
+        return np.asarray(position, dtype=np.float64) + self.vertices @ rot.T
 
     def contains(self, points_body: ArrayLike, tol: float = 0.0) -> NDArray[np.bool_]:
         """Whether body-frame points lie in the polytope (within ``tol`` [m] of every facet)."""
         q = np.atleast_2d(np.asarray(points_body, dtype=float))
-        return np.all(q @ self.normals.T <= self.offsets + tol, axis=1)
+        # q has ndim ≥ 2, so the reduction is always an array; asarray returns it unchanged (no copy).
+        return np.asarray(np.all(q @ self.normals.T <= self.offsets + tol, axis=1), dtype=np.bool_)
 
 
 def _facets(p: Array) -> tuple[NDArray[np.intp], list[NDArray[np.intp]], Array, Array]:
@@ -167,9 +169,9 @@ def _facets(p: Array) -> tuple[NDArray[np.intp], list[NDArray[np.intp]], Array, 
     # Merge coincident points first (keep the lowest index): facets must agree on which copy is a vertex.
     first = [i for i in range(n) if not np.any(np.linalg.norm(p[:i] - p[i], axis=1) <= tol)]
     if len(first) < n:
-        keep, faces, normals, offsets = _facets(p[first])
+        keep_u, faces_u, normals_u, offsets_u = _facets(p[first])
         idx = np.array(first, dtype=np.intp)
-        return idx[keep], [idx[f] for f in faces], normals, offsets
+        return idx[keep_u], [idx[f] for f in faces_u], normals_u, offsets_u
     tri = np.array(list(combinations(range(n), 3)), dtype=np.intp)
     cr = np.cross(p[tri[:, 1]] - p[tri[:, 0]], p[tri[:, 2]] - p[tri[:, 0]])
     norm = np.linalg.norm(cr, axis=1)

@@ -139,4 +139,4 @@ def exp_so3(w: Array) -> Array:
     k = skew(w)
     if th < 1e-8:
         return np.eye(3) + k + 0.5 * (k @ k)
-    return np.eye(3) + (np.sin(th) / th) * k + ((1.0 - np.cos(th)) / th**2) * (k @ k)
+    return np.eye(3) + (float(np.sin(th)) / th) * k + ((1.0 - float(np.cos(th))) / th**2) * (k @ k)

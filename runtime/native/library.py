@@ -99,7 +99,9 @@ class GeneratedFunction:
 
     def call_buffers(self) -> int:
         """Evaluate on the current contents of ``self.inputs`` into ``self.outputs`` (no copies)."""
-        return self._fn(*self._call_args)
+        # restype is c_int, so ctypes already hands back a Python int; the annotation records that.
+        status: int = self._fn(*self._call_args)
+        return status
 
     def __call__(self, *args: Any) -> tuple[np.ndarray, ...]:
         """Evaluate with array-like inputs (dense, column-major); returns copies of the outputs.
