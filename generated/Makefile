@@ -7,14 +7,14 @@ OUT = .
 CFLAGS = -O3 -fPIC -shared -std=c99 -Wall -Wno-unused-variable -fvisibility=hidden -DGCC_HASCLASSVISIBILITY
 LIBS = -lm
 GEN_SRC = dpcbf_contract.c dpcbf_funcs.c dpcbf_meta.c
-DRV_SRC = $(addprefix $(CSRC)/,dp2d.c dp3d.c hull2d.c min_scaling.c shapes.c)
+DRV_SRC = $(addprefix $(CSRC)/,dp2d.c dp3d.c hull2d.c min_scaling.c ms_newton.c shapes.c)
 
 .PHONY: all clean
 all: $(OUT)/libdpcbf.so
 
 $(OUT)/libdpcbf.so: $(GEN_SRC) $(DRV_SRC) $(wildcard *.h) $(wildcard $(CSRC)/*.h)
 	$(CC) $(CFLAGS) -I. -I$(CSRC) $(GEN_SRC) $(DRV_SRC) -o $@ $(LIBS)
-	printf '{"stamp_version": 1, "library": "%s", "size": %s, "sha256": "%s", "manifest_hash": "6bd5ad1b78a1ce6a2b543e3500d083c355979486d491b4c577f72d04d51fbe24", "compiler": "%s", "cflags": []}\n' libdpcbf.so $$(wc -c < $@) $$(sha256sum $@ | cut -d' ' -f1) "$(CC)" > $@.stamp.json
+	printf '{"stamp_version": 1, "library": "%s", "size": %s, "sha256": "%s", "manifest_hash": "51214c1888feb04abe13853a1069ba2fc7d7c0b7f0e2ae1b8745e48b6c115ec4", "compiler": "%s", "cflags": []}\n' libdpcbf.so $$(wc -c < $@) $$(sha256sum $@ | cut -d' ' -f1) "$(CC)" > $@.stamp.json
 
 clean:
 	rm -f $(OUT)/libdpcbf.so $(OUT)/libdpcbf.so.stamp.json

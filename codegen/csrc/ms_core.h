@@ -1,0 +1,32 @@
+/* Private interface between the two halves of the alpha* driver: the solver core (ms_newton.c: Newton,
+ * cold start, kappa continuation, dual fallback, sensitivity evaluation) and the entry points with the pair
+ * normalisation (min_scaling.c). Not part of the contract: hidden in the library. */
+#ifndef DPCBF_MS_CORE_H
+#define DPCBF_MS_CORE_H
+
+#include "common.h"
+
+#define NMAX DP_N_MAX
+
+typedef dp_cfun cfun;
+
+typedef struct {
+    cfun merit, kkt, sens, env;
+    const double *tha, *auxa, *thb, *auxb;
+    double kappa;
+    double ell; /* length scale of the pair [m], for unit-consistent residuals */
+    const double *prepa, *prepb; /* per-solve constants (half-planes, centroid), see poly_prep */
+} Ctx;
+
+typedef struct { double fa, fb, ga[2], gb[2], r[3], j[9]; } KktEval;
+
+/* Solve one pair given packed parameters (normalised frame). out: alpha, z0, z1, lam, iters, residual,
+ * flags. Returns 0 or a positive DPCBF_* solver status. */
+int DP_SYM(ms_solve)(Ctx *c, const double ca[2], const double cb[2], const double *warm, int max_iter,
+                     double tol, double *out, KktEval *e);
+/* Gradients of alpha* at a solution out: envelope form (kkt_alpha 0) or eq. 11; dz* / dtheta (eq. 12) if
+ * want_dz. */
+void DP_SYM(ms_eval_sens)(Ctx *c, const double *out, double *ga, double *gb, double *dza, double *dzb,
+                          int want_dz, int kkt_alpha);
+
+#endif /* DPCBF_MS_CORE_H */
