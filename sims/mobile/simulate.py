@@ -59,6 +59,8 @@ class SimResult:
     u, u_ref : (n, 2) applied and nominal inputs (u1 [rad/s], u2 [m/s²])
     h, alpha, alpha0 : (n, k) barrier values at t_k (eqs. 36, 42, 37)
     active : (n, k) trigger of each constraint at t_k
+    lf, lg : (n, k), (n, k, 2) the QP's L_f h [1/s] and L_g h [per unit input, 1/s] of eq. 40 for the active
+        rows (0 for inactive rows and without the CBF); L_f h + L_g h·u + γh is the condition it predicts
     d_min : (n + 1, k) exact polygon distance [m]
     contact : (n + 1, k) pymunk contact at each sample
     status : (n,) controller status per step
@@ -78,6 +80,8 @@ class SimResult:
     alpha: Array
     alpha0: Array
     active: Array
+    lf: Array
+    lg: Array
     d_min: Array
     contact: Array
     status: list[str]
@@ -123,6 +127,7 @@ def simulate(
     u_log, u_ref_log = np.empty((n, 2)), np.empty((n, 2))
     h, alpha, alpha0 = np.empty((n, k)), np.empty((n, k)), np.empty((n, k))
     active = np.zeros((n, k), dtype=bool)
+    lf, lg = np.zeros((n, k)), np.zeros((n, k, 2))
     d_min = np.empty((n + 1, k))
     contact = np.zeros((n + 1, k), dtype=bool)
     status: list[str] = []
@@ -155,6 +160,7 @@ def simulate(
             t_bar[i], t_qp[i], t_tot[i] = rec.barrier_time, rec.qp_time, rec.total_time
             h[i], alpha[i], alpha0[i] = rec.h, rec.alpha, rec.alpha0
             active[i], d_min[i] = rec.active, rec.d_min
+            lf[i], lg[i] = rec.lf, rec.lg
         else:
             t0 = time.perf_counter()
             evs = _evaluate(ego, terms)
@@ -178,8 +184,8 @@ def simulate(
                 for j in range(k)]  # fmt: skip
     return SimResult(
         use_cbf=use_cbf, t=t, state=state, obstacles=obs, u=u_log, u_ref=u_ref_log, h=h, alpha=alpha,
-        alpha0=alpha0, active=active, d_min=d_min, contact=contact, status=status, iterations=iters,
-        violation=viol, barrier_time=t_bar, qp_time=t_qp, total_time=t_tot,
+        alpha0=alpha0, active=active, lf=lf, lg=lg, d_min=d_min, contact=contact, status=status,
+        iterations=iters, violation=viol, barrier_time=t_bar, qp_time=t_qp, total_time=t_tot,
         contact_episodes=list(world.contact_episodes), controller_stats=ctrl.stats if use_cbf else {},
         wall_time=time.perf_counter() - wall0,
     )
