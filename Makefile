@@ -18,7 +18,7 @@ help:  ## list targets
 $(STAMP): pyproject.toml
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e ".[codegen,sims,bench,dev]"
+	$(PY) -m pip install --quiet -e ".[codegen,sims,bench,dev,eval]"
 	@touch $@
 
 venv: $(STAMP)  ## create .venv and install the package with all extras

@@ -1,0 +1,72 @@
+"""``python -m sims.suite [--seeds N] [--first-seed S] [--variants paper,latched,nocbf] [--subset nocbf=200]
+[--workers W] [--scheduler ADDR] [--out DIR] [--write-scenes]``
+
+Runs the random-scene suite of Simulation 1 (:mod:`sims.suite.runner`) and writes into DIR (default
+``out/suite``): ``records.json`` (one record per seed and variant, :mod:`sims.suite.record`),
+``summary.json`` and ``summary.md`` (:mod:`sims.suite.summary`) and, with ``--write-scenes``, each scene's
+scenario file under ``scenes/`` (runnable with ``python -m sims.mobile --scenario FILE``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+
+def _subset(text: str) -> dict[str, int]:
+    out: dict[str, int] = {}
+    for item in filter(None, text.split(",")):
+        name, _, n = item.partition("=")
+        if not n.isdigit():
+            raise argparse.ArgumentTypeError(f"--subset: expected NAME=COUNT, got {item!r}")
+        out[name] = int(n)
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m sims.suite", description=__doc__.split("\n\n")[1])
+    p.add_argument("--seeds", type=int, default=1000, help="number of seeds")
+    p.add_argument("--first-seed", type=int, default=0, help="first seed")
+    p.add_argument("--variants", default="paper,latched,nocbf", help="comma-separated variant names")
+    p.add_argument("--subset", type=_subset, default={"nocbf": 200},
+                   help="NAME=COUNT,...: run a variant on the first COUNT seeds only (default nocbf=200)")
+    p.add_argument("--workers", type=int, default=2, help="Dask worker processes; 0 = in-process")
+    p.add_argument("--scheduler", default=None, help="address of an existing Dask scheduler")
+    p.add_argument("--out", type=Path, default=Path("out/suite"), help="output folder")
+    p.add_argument("--write-scenes", action="store_true", help="also write each scene's scenario file")
+    args = p.parse_args(argv)
+    if args.seeds < 1 or args.first_seed < 0 or args.workers < 0:
+        p.error("--seeds must be >= 1, --first-seed and --workers >= 0")
+
+    from sims.suite.runner import Progress, run_suite, shipped_variants
+    from sims.suite.summary import markdown, summarize
+
+    known = shipped_variants()
+    names = [v for v in args.variants.split(",") if v]
+    unknown = [v for v in names if v not in known]
+    if unknown or not names:
+        p.error(f"--variants: unknown {unknown}, known {sorted(known)}")
+    seeds = list(range(args.first_seed, args.first_seed + args.seeds))
+    args.out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    recs = run_suite(seeds, [known[v] for v in names], workers=args.workers, subset=args.subset,
+                     scene_dir=args.out / "scenes" if args.write_scenes else None, progress=Progress(),
+                     scheduler=args.scheduler)
+    wall = time.perf_counter() - t0
+    summary = summarize(recs, names)
+    (args.out / "records.json").write_text(json.dumps(recs) + "\n")
+    meta = {"seeds": [seeds[0], seeds[-1]], "variants": names, "subset": args.subset,
+            "workers": args.workers, "wall_time_s": wall}
+    (args.out / "summary.json").write_text(json.dumps({"run": meta, "variants": summary}, indent=1) + "\n")
+    md = markdown(summary) + f"\nSeeds {seeds[0]}–{seeds[-1]}, subset {args.subset}, {args.workers} " \
+                             f"workers, wall time {wall:.0f} s.\n"
+    (args.out / "summary.md").write_text(md)
+    print(md)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
