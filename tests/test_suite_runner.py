@@ -143,12 +143,21 @@ def test_cli_writes_records_and_summary(tmp_path):
 
     assert main(["--seeds", "1", "--first-seed", "4", "--variants", "paper", "--workers", "0",
                  "--out", str(tmp_path), "--write-scenes"]) == 0
-    recs = json.loads((tmp_path / "records.json").read_text())
-    assert [r["seed"] for r in recs] == [4]
+    lines = (tmp_path / "records.jsonl").read_text().splitlines()
+    assert [json.loads(x)["seed"] for x in lines] == [4]
     summ = json.loads((tmp_path / "summary.json").read_text())
     assert summ["variants"]["paper"]["scenes"] == 1
     assert "wall time" in (tmp_path / "summary.md").read_text()
     assert (tmp_path / "scenes" / "seed_00004.json").exists()
+    # --resume runs only what is missing; --summary-only runs nothing
+    assert main(["--seeds", "2", "--first-seed", "4", "--variants", "paper", "--workers", "0",
+                 "--out", str(tmp_path), "--resume"]) == 0
+    lines = (tmp_path / "records.jsonl").read_text().splitlines()
+    assert [json.loads(x)["seed"] for x in lines] == [4, 5]
+    assert main(["--seeds", "1", "--first-seed", "5", "--variants", "paper", "--out", str(tmp_path),
+                 "--summary-only"]) == 0
+    assert len((tmp_path / "records.jsonl").read_text().splitlines()) == 2
+    assert json.loads((tmp_path / "summary.json").read_text())["variants"]["paper"]["scenes"] == 1
 
 
 def test_cli_rejects_unknown_variants(tmp_path):

@@ -1,10 +1,12 @@
 """``python -m sims.suite [--seeds N] [--first-seed S] [--variants paper,latched,nocbf] [--subset nocbf=200]
-[--workers W] [--scheduler ADDR] [--out DIR] [--write-scenes]``
+[--workers W] [--scheduler ADDR] [--out DIR] [--write-scenes] [--resume | --summary-only]``
 
 Runs the random-scene suite of Simulation 1 (:mod:`sims.suite.runner`) and writes into DIR (default
-``out/suite``): ``records.json`` (one record per seed and variant, :mod:`sims.suite.record`),
-``summary.json`` and ``summary.md`` (:mod:`sims.suite.summary`) and, with ``--write-scenes``, each scene's
-scenario file under ``scenes/`` (runnable with ``python -m sims.mobile --scenario FILE``).
+``out/suite``): ``records.jsonl`` (one record per seed and variant, :mod:`sims.suite.record`, appended as
+the runs finish), ``summary.json`` and ``summary.md`` (:mod:`sims.suite.summary`, of the requested seeds
+and variants) and, with ``--write-scenes``, each scene's scenario file under ``scenes/`` (runnable with
+``python -m sims.mobile --scenario FILE``). ``--resume`` keeps the records already in ``records.jsonl``
+(errors excepted) and runs only the missing ones; ``--summary-only`` runs nothing and summarises the file.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ import json
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 
 def _subset(text: str) -> dict[str, int]:
@@ -24,6 +27,16 @@ def _subset(text: str) -> dict[str, int]:
             raise argparse.ArgumentTypeError(f"--subset: expected NAME=COUNT, got {item!r}")
         out[name] = int(n)
     return out
+
+
+def _read(path: Path) -> list[dict[str, Any]]:
+    """The records of a ``records.jsonl`` file (the last one wins for a repeated (seed, variant))."""
+    recs: dict[tuple[int, str], dict[str, Any]] = {}
+    for line in path.read_text().splitlines():
+        if line.strip():
+            r = json.loads(line)
+            recs[(r["seed"], r["variant"])] = r
+    return list(recs.values())
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -37,6 +50,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--scheduler", default=None, help="address of an existing Dask scheduler")
     p.add_argument("--out", type=Path, default=Path("out/suite"), help="output folder")
     p.add_argument("--write-scenes", action="store_true", help="also write each scene's scenario file")
+    mode = p.add_mutually_exclusive_group()
+    mode.add_argument("--resume", action="store_true", help="keep the records in records.jsonl, run the rest")
+    mode.add_argument("--summary-only", action="store_true", help="summarise records.jsonl, run nothing")
     args = p.parse_args(argv)
     if args.seeds < 1 or args.first_seed < 0 or args.workers < 0:
         p.error("--seeds must be >= 1, --first-seed and --workers >= 0")
@@ -51,13 +67,23 @@ def main(argv: list[str] | None = None) -> int:
         p.error(f"--variants: unknown {unknown}, known {sorted(known)}")
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
     args.out.mkdir(parents=True, exist_ok=True)
+    path = args.out / "records.jsonl"
+    old = _read(path) if (args.resume or args.summary_only) and path.exists() else []
+    done = {(r["seed"], r["variant"]) for r in old if r.get("error") is None}
     t0 = time.perf_counter()
-    recs = run_suite(seeds, [known[v] for v in names], workers=args.workers, subset=args.subset,
-                     scene_dir=args.out / "scenes" if args.write_scenes else None, progress=Progress(),
-                     scheduler=args.scheduler)
+    if not args.summary_only:
+        with path.open("a" if args.resume else "w") as f:
+            def sink(batch: list[dict[str, Any]]) -> None:
+                f.writelines(json.dumps(r) + "\n" for r in batch)
+                f.flush()
+
+            run_suite(seeds, [known[v] for v in names], workers=args.workers, subset=args.subset,
+                      scene_dir=args.out / "scenes" if args.write_scenes else None, progress=Progress(),
+                      scheduler=args.scheduler, skip=done, sink=sink)
     wall = time.perf_counter() - t0
+    wanted = set(seeds)
+    recs = [r for r in _read(path) if r["seed"] in wanted and r["variant"] in names]
     summary = summarize(recs, names)
-    (args.out / "records.json").write_text(json.dumps(recs) + "\n")
     meta = {"seeds": [seeds[0], seeds[-1]], "variants": names, "subset": args.subset,
             "workers": args.workers, "wall_time_s": wall}
     (args.out / "summary.json").write_text(json.dumps({"run": meta, "variants": summary}, indent=1) + "\n")

@@ -80,12 +80,13 @@ def _error_record(seed: int, variant: str, e: BaseException) -> dict[str, Any]:
     return {"seed": seed, "variant": variant, "error": tb}
 
 
-def _tasks(seeds: Iterable[int], variants: Sequence[Variant],
-           subset: dict[str, int]) -> list[tuple[int, list[Variant]]]:
-    """(seed, variants) pairs: a variant named in ``subset`` runs only on the first that many seeds."""
+def _tasks(seeds: Iterable[int], variants: Sequence[Variant], subset: dict[str, int],
+           skip: frozenset[tuple[int, str]]) -> list[tuple[int, list[Variant]]]:
+    """(seed, variants) pairs: a variant named in ``subset`` runs only on the first that many seeds; the
+    (seed, variant name) pairs in ``skip`` are left out."""
     out = []
     for i, s in enumerate(seeds):
-        vs = [v for v in variants if v.name not in subset or i < subset[v.name]]
+        vs = [v for v in variants if (v.name not in subset or i < subset[v.name]) and (s, v.name) not in skip]
         if vs:
             out.append((s, vs))
     return out
@@ -94,7 +95,8 @@ def _tasks(seeds: Iterable[int], variants: Sequence[Variant],
 def run_suite(seeds: Sequence[int], variants: Sequence[Variant], *, workers: int = 2,
               subset: dict[str, int] | None = None, scene_dir: Path | None = None,
               progress: Callable[[int, int], None] | None = None,
-              scheduler: str | None = None) -> list[dict[str, Any]]:
+              scheduler: str | None = None, skip: Iterable[tuple[int, str]] = (),
+              sink: Callable[[list[dict[str, Any]]], None] | None = None) -> list[dict[str, Any]]:
     """All records, sorted by (seed, variant order).
 
     Parameters
@@ -111,10 +113,14 @@ def run_suite(seeds: Sequence[int], variants: Sequence[Variant], *, workers: int
         Called with (tasks done, tasks total).
     scheduler : str, optional
         Address of an existing Dask scheduler (``workers`` is then ignored).
+    skip : iterable of (seed, variant name), optional
+        Runs already done (e.g. read back from a previous, interrupted run): not repeated, not returned.
+    sink : callable, optional
+        Called with each seed's records as soon as they arrive (e.g. to append them to a file).
     """
     if workers < 0:
         raise InvalidParameterError("workers must be >= 0", workers=workers)
-    tasks = _tasks(seeds, variants, subset or {})
+    tasks = _tasks(seeds, variants, subset or {}, frozenset(skip))
     sd = None if scene_dir is None else str(scene_dir)
     if scene_dir is not None:
         scene_dir.mkdir(parents=True, exist_ok=True)
@@ -122,18 +128,20 @@ def run_suite(seeds: Sequence[int], variants: Sequence[Variant], *, workers: int
     if workers == 0 and scheduler is None:
         for s, vs in tasks:
             done.append(run_seed(s, vs, sd))
+            if sink:
+                sink(done[-1])
             if progress:
                 progress(len(done), len(tasks))
     else:
-        done = _run_dask(tasks, workers, sd, progress, scheduler)
+        done = _run_dask(tasks, workers, sd, progress, scheduler, sink)
     order = {v.name: i for i, v in enumerate(variants)}
     recs = [r for batch in done for r in batch]
     return sorted(recs, key=lambda r: (r["seed"], order.get(r["variant"], 99)))
 
 
 def _run_dask(tasks: list[tuple[int, list[Variant]]], workers: int, scene_dir: str | None,
-              progress: Callable[[int, int], None] | None,
-              scheduler: str | None) -> list[list[dict[str, Any]]]:
+              progress: Callable[[int, int], None] | None, scheduler: str | None,
+              sink: Callable[[list[dict[str, Any]]], None] | None) -> list[list[dict[str, Any]]]:
     from dask.distributed import Client, LocalCluster, as_completed
 
     cluster = None
@@ -152,6 +160,8 @@ def _run_dask(tasks: list[tuple[int, list[Variant]]], workers: int, scene_dir: s
             except Exception as e:  # noqa: BLE001 - a lost worker: record the seed, keep going
                 seed = tasks[futs.index(f)][0]
                 out.append([_error_record(seed, v.name, e) for v in tasks[futs.index(f)][1]])
+            if sink:
+                sink(out[-1])
             if progress:
                 progress(len(out), len(tasks))
         return out
