@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from runtime.control.cbf_qp import STATUS_BRAKE, STATUS_RELAXED
+from runtime.control import STATUS_BRAKE, STATUS_RELAXED
 from sims.mobile.metrics import compute_metrics
 from sims.mobile.scenario import Scenario
 from sims.mobile.simulate import SimResult
