@@ -53,8 +53,9 @@ def cbf_condition(sc: Scenario, r: SimResult) -> dict[str, Any]:
                 "model_shortfalls": 0, "min_model_gap": None}
     h0, h1 = r.h[:-1], r.h[1:]
     imposed = r.active[:-1] & np.isfinite(h0) & np.isfinite(h1)
-    realized = (h1 - h0) / dt + gamma * h0
-    predicted = r.lf[:-1] + np.einsum("ikm,im->ik", r.lg[:-1], r.u[:-1]) + gamma * h0
+    with np.errstate(invalid="ignore"):  # h = +inf below the speed floor: such steps are not imposed
+        realized = (h1 - h0) / dt + gamma * h0
+        predicted = r.lf[:-1] + np.einsum("ikm,im->ik", r.lg[:-1], r.u[:-1]) + gamma * h0
     viol = imposed & (realized < -1e-3 * (1.0 + np.abs(h0)))
     failing = np.array([s in _FAILING for s in r.status[:-1]])[:, None]
     gap = realized - predicted
