@@ -14,11 +14,10 @@ from __future__ import annotations
 
 from typing import Any
 
-import numpy as np
-
 from runtime.barriers.barrier import Alpha0Schedule, CbfEvaluation
 from runtime.barriers.options import check_names, positive
 from runtime.errors import GeometryError
+from runtime.solver.inputs import real_array
 from runtime.solver.min_scaling import lse_offset
 
 
@@ -62,10 +61,10 @@ class DirectionalProjectionCbf:
         else:
             from runtime.barriers.cbf3d import DirectionalProjectionCbf3D
             from runtime.geometry.polytope import ConvexPolytope
-            from runtime.native.library import load_library
+            from runtime.native.artifacts import library_arg
 
             check_names("3D", options, DirectionalProjectionCbf3D.OPTIONS)
-            lib = options.get("library") or load_library()
+            lib = library_arg(options.get("library"))
             d = lse_offset(lib.n_max, kappa) if delta is None else delta  # eq. 22 for the largest hull
             schedule = Alpha0Schedule(tau=tau, delta=d, constant=alpha0)
             pa = shape_a if isinstance(shape_a, ConvexPolytope) else ConvexPolytope.from_points(shape_a)
@@ -82,7 +81,7 @@ class DirectionalProjectionCbf:
 
 def _dimension(shape: Any) -> int:
     from_attr = getattr(shape, "vertices", None)
-    arr = np.asarray(from_attr if from_attr is not None else shape)
+    arr = real_array(from_attr if from_attr is not None else shape, "shape")  # ragged: no raw ValueError
     if arr.ndim != 2 or arr.shape[1] not in (2, 3):
         raise GeometryError("a shape must be an (N, 2) polygon or a (K, 3) vertex set", shape=arr.shape)
     return int(arr.shape[1])

@@ -41,6 +41,8 @@ from runtime.errors import InvalidParameterError
 from runtime.geometry.distance2d import DistanceResult, stacked_distance
 from runtime.geometry.polygon import check_polygon
 from runtime.geometry.polygon2d import as_ccw, pad_vertices
+from runtime.native.artifacts import library_arg
+from runtime.solver.inputs import real_array
 
 DEFAULT_SMOOTHING = 1.0e-3  # m
 _STATE_NAMES = (
@@ -97,10 +99,11 @@ class DirectionalProjectionCbf2D(ProjectionBarrier):
         opts = BarrierOptions.checked(v_floor, alpha0_rate, fd_step, gradients, record_timings)
         super().__init__(alpha0, opts, dim=2)
         self.smoothing = positive("smoothing", smoothing)
-        lib = library if library is not None else _library()
+        lib = library_arg(library)
         self.n_max = int(lib.n_max)
-        self.shape_a = as_ccw(check_polygon(shape_a, name="shape_a"), name="shape_a")
-        self.shape_b = as_ccw(check_polygon(shape_b, name="shape_b"), name="shape_b")
+        # real_array first: strings, ragged, complex or object input get a GeometryError naming the shape
+        self.shape_a = as_ccw(check_polygon(real_array(shape_a, "shape_a"), name="shape_a"), name="shape_a")
+        self.shape_b = as_ccw(check_polygon(real_array(shape_b, "shape_b"), name="shape_b"), name="shape_b")
         self._za = self.shape_a.view(np.complex128).ravel().copy()  # body-frame vertices as x + iy
         self._zb = self.shape_b.view(np.complex128).ravel().copy()
         self._na = self.shape_a.shape[0]
@@ -179,8 +182,10 @@ class DirectionalProjectionCbf2D(ProjectionBarrier):
                 vb: Any = vel_b
                 if len(pa) != 2 or len(va) != 2 or len(pb) != 2 or len(vb) != 2:
                     raise ValueError("not 2-vectors")
-                self._x[:] = (pa[0], pa[1], heading_a, va[0], va[1], heading_rate_a,  # dp2d.h layout
-                              pb[0], pb[1], heading_b, vb[0], vb[1], heading_rate_b)  # fmt: skip
+                x = (pa[0], pa[1], heading_a, va[0], va[1], heading_rate_a,  # dp2d.h layout
+                     pb[0], pb[1], heading_b, vb[0], vb[1], heading_rate_b)  # fmt: skip
+                sum(x)  # TypeError on a string, which the copy below would parse as a number
+                self._x[:] = x
             except (TypeError, ValueError, IndexError):
                 raise _state_error(
                     pos_a, heading_a, vel_a, pos_b, heading_b, vel_b, heading_rate_a, heading_rate_b
@@ -231,7 +236,11 @@ def pose_distance(
 
 def _point(name: str, p: Any) -> tuple[float, float]:
     """A 2-vector as two floats (InvalidParameterError naming ``name`` otherwise)."""
-    arr = np.asarray(p, dtype=float) if not isinstance(p, str) else np.zeros(0)
+    try:
+        raw = np.asarray(p)
+        arr = raw.astype(float) if raw.dtype.kind in "fiu" else np.zeros(0)  # no strings parsed as numbers
+    except (TypeError, ValueError):  # ragged
+        arr = np.zeros(0)
     if arr.shape != (2,):
         raise InvalidParameterError(f"{name} must be a 2-vector", **{name: p, "shape": arr.shape})
     return float(arr[0]), float(arr[1])

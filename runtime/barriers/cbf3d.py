@@ -41,7 +41,7 @@ from runtime.barriers.barrier import Alpha0Schedule, CbfEvaluation
 from runtime.barriers.base import ProjectionBarrier, velocity_scale
 from runtime.barriers.native import NativeDriver
 from runtime.barriers.options import DEFAULT_FD_STEP, DEFAULT_V_FLOOR, BarrierOptions, count, flag, positive
-from runtime.barriers.state3d import check_rotations, state_error
+from runtime.barriers.state3d import check_omega, check_rotations, state_error
 from runtime.errors import (
     GeneratedCodeStale,
     InvalidParameterError,
@@ -51,7 +51,8 @@ from runtime.errors import (
 from runtime.geometry.distance3d import PairDistance
 from runtime.geometry.hull import DEFAULT_REL_TOL
 from runtime.geometry.polytope import ConvexPolytope
-from runtime.native.library import Library, load_library
+from runtime.native.artifacts import library_arg
+from runtime.native.library import Library
 
 Array = NDArray[np.float64]
 #: Largest α* iteration cap accepted.
@@ -112,7 +113,7 @@ class DirectionalProjectionCbf3D(ProjectionBarrier):
             positive("tol", tol),
             positive("hull_tol", hull_tol),
         )
-        self.lib = library or load_library()
+        self.lib = library_arg(library)
         for name, s in (("shape_a", shape_a), ("shape_b", shape_b)):
             _check_shape(name, s, self.lib.k_max, self.lib.n_max)
         if f"{self.lib.model}_proj3d" not in self.lib.manifest["functions"]:
@@ -175,13 +176,18 @@ class DirectionalProjectionCbf3D(ProjectionBarrier):
         with self._lock:
             t0 = time.perf_counter() if timed else 0.0
             try:
+                pa: Any = pos_a
+                pb: Any = pos_b
+                va: Any = vel_a
+                vb: Any = vel_b
+                if len(pa) != 3 or len(va) != 3 or len(pb) != 3 or len(vb) != 3:  # no scalar broadcast
+                    raise ValueError("not 3-vectors")
                 self._ra[:] = pos_a
                 self._rot_a[:] = rot_a
                 self._rb[:] = pos_b
                 self._rot_b[:] = rot_b
                 v = self._v
                 v[:] = vel_b
-                va: Any = vel_a
                 v -= va
             except (TypeError, ValueError, IndexError):
                 raise state_error(pos_a, rot_a, vel_a, pos_b, rot_b, vel_b) from None
@@ -210,11 +216,8 @@ class DirectionalProjectionCbf3D(ProjectionBarrier):
                     self._have_warm = False
                     raise self._driver.error(st, **self._context())
             t1 = time.perf_counter() if timed else 0.0
-            for w in (omega_a, omega_b):
-                if w is not None and not math.isfinite((wa := np.asarray(w, dtype=float)) @ wa):
-                    raise NonFiniteInputError(
-                        "angular velocity holds NaN or inf", omega_a=omega_a, omega_b=omega_b
-                    )
+            check_omega("omega_a", omega_a)
+            check_omega("omega_b", omega_b)
             d_min, a0, a0dot = self._alpha0(vel_a, vel_b, omega_a, omega_b)
             t2 = time.perf_counter() if timed else 0.0
             if moving and self.warm_start:  # the warm start is out[1:4] = (z, λ) itself (dp3d.h aliasing)

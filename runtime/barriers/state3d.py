@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from runtime.errors import InvalidParameterError
+from runtime.errors import InvalidParameterError, NonFiniteInputError
 
 #: Largest accepted deviation of ᵂR from a proper rotation (entries of RRᵀ − I, and det R − 1).
 ROTATION_TOL = 1e-6
@@ -60,3 +60,25 @@ def state_error(
         if got != shape:
             return InvalidParameterError(f"{name} must have shape {shape}", **{name: val, "shape": got})
     return InvalidParameterError("3D CBF state does not fit (r, R, v) of both bodies")
+
+
+def check_omega(name: str, omega: Any) -> None:
+    """An angular velocity [rad/s] in W: None (zero) or a finite real (3,) vector.
+
+    Raises
+    ------
+    InvalidParameterError
+        Not a real (3,) vector (a scalar, a string, the wrong length).
+    NonFiniteInputError
+        NaN or inf entries.
+    """
+    if omega is None:
+        return
+    try:
+        w = np.asarray(omega, dtype=float) if not isinstance(omega, (str, bytes)) else None
+    except (TypeError, ValueError):
+        w = None
+    if w is None or w.shape != (3,):
+        raise InvalidParameterError(f"{name} must be None or a real vector of shape (3,)", **{name: omega})
+    if not np.all(np.isfinite(w)):
+        raise NonFiniteInputError("angular velocity holds NaN or inf", **{name: omega})

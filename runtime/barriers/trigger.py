@@ -113,6 +113,10 @@ class LatchedBarrier:
         self.latched_only = False
 
     def evaluate(self, *args: Any, **kwargs: Any) -> CbfEvaluation:
+        if len(args) < 6:  # the latch reads the positions and velocities by position
+            raise InvalidParameterError(
+                "LatchedBarrier.evaluate takes the six states (pos_a, orientation_a, vel_a, pos_b, "
+                "orientation_b, vel_b) as positional arguments", n_positional=len(args))
         ev: CbfEvaluation = self.barrier.evaluate(*args, **kwargs)
         pos_a, vel_a, pos_b, vel_b = (np.asarray(args[i], dtype=float) for i in (0, 2, 3, 5))
         latched = extended_trigger(

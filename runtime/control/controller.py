@@ -109,7 +109,7 @@ class CbfQpController:
         if osqp_settings is not None and not isinstance(osqp_settings, dict):
             raise InvalidParameterError("osqp_settings must be a dict", osqp_settings=osqp_settings)
         settings = {**DEFAULT_OSQP_SETTINGS, **(osqp_settings or {})}
-        if osqp_fast_path not in (None, True, False):
+        if osqp_fast_path is not None and not isinstance(osqp_fast_path, bool):  # `in` fails on arrays
             raise InvalidParameterError("osqp_fast_path must be None, True or False",
                                         osqp_fast_path=osqp_fast_path)
         self._lo, self._hi = self.u_min.tolist(), self.u_max.tolist()
@@ -151,7 +151,11 @@ class CbfQpController:
             raise InvalidParameterError("lg must be a (k, m) matrix of numbers", lg=lg) from exc
         if k == 0 and lga.size == 0:
             lga = lga.reshape(0, self.m)
-        act = np.asarray(active)
+        try:
+            act = np.asarray(active)
+        except (TypeError, ValueError) as exc:  # ragged nesting
+            raise InvalidParameterError("active must be a length-k vector of booleans",
+                                        active=active) from exc
         if lfv.size != k or act.shape != (k,) or lga.shape != (k, self.m):
             raise InvalidParameterError(f"h, lf, active need one length k and lg the shape (k, {self.m})",
                                         h=hv.shape, lf=lfv.shape, active=act.shape, lg=lga.shape)
@@ -207,6 +211,7 @@ class CbfQpController:
             Last link of the fallback chain; without it an exhausted chain raises ``QpInfeasibleError``.
         """
         t0 = time.perf_counter()
+        obstacles = _obstacle_terms(ego, obstacles)
         evs = [
             o.barrier.evaluate(ego.position, ego.orientation, ego.velocity, o.state.position,
                                o.state.orientation, o.state.velocity, **o.evaluate_kwargs)
@@ -274,6 +279,22 @@ class CbfQpController:
         t_end = time.perf_counter()  # record assembly included: it is part of every step
         rec["qp_time"], rec["total_time"] = t_end - t_q, t_end - t_start
         return fast_record(StepRecord, rec)
+
+
+def _obstacle_terms(ego: Any, obstacles: Any) -> Sequence[ObstacleTerm]:
+    """``obstacles`` as a sequence of ObstacleTerm and ``ego`` a BodyState, or InvalidParameterError."""
+    if not isinstance(ego, BodyState):
+        raise InvalidParameterError("ego must be a BodyState", ego=type(ego).__name__)
+    if not isinstance(obstacles, (list, tuple)):
+        try:
+            obstacles = list(obstacles)
+        except TypeError:
+            raise InvalidParameterError("obstacles must be a sequence of ObstacleTerm",
+                                        obstacles=type(obstacles).__name__) from None
+    for o in obstacles:
+        if not isinstance(o, ObstacleTerm):
+            raise InvalidParameterError("obstacles must hold ObstacleTerm records", obstacle=type(o).__name__)
+    return obstacles  # type: ignore[no-any-return]
 
 
 def _solution(c: Chained) -> QpSolution:

@@ -76,7 +76,7 @@ class ConvexPolytope:
         NonFiniteInputError, TooManyVerticesError, DegeneratePolygonError
             For NaN/inf, more than :data:`MAX_INPUT_POINTS` points, or points spanning no volume.
         """
-        p = np.asarray(points, dtype=float)
+        p = _real_points(points)
         if p.ndim != 2 or p.shape[1] != 3:
             raise GeometryError("points must be an (n, 3) array", shape=p.shape)
         if not np.all(np.isfinite(p)):
@@ -103,6 +103,9 @@ class ConvexPolytope:
     @classmethod
     def box(cls, lx: float, ly: float, lz: float) -> ConvexPolytope:
         """Cuboid with full side lengths (lx, ly, lz) [m] along the body axes, centred at the origin."""
+        if not all(isinstance(s, (int, float, np.integer, np.floating)) and not isinstance(s, bool)
+                   for s in (lx, ly, lz)):
+            raise GeometryError("box side lengths must be real numbers", size=[lx, ly, lz])
         size = np.array([lx, ly, lz], dtype=float)
         if not (np.all(np.isfinite(size)) and np.all(size > 0)):
             raise GeometryError("box side lengths must be positive and finite", size=size.tolist())
@@ -155,6 +158,17 @@ class ConvexPolytope:
         """Whether body-frame points lie in the polytope (within ``tol`` [m] of every facet)."""
         q = np.atleast_2d(np.asarray(points_body, dtype=float))
         return np.all(q @ self.normals.T <= self.offsets + tol, axis=1)
+
+
+def _real_points(points: ArrayLike) -> Array:
+    """``points`` as a float array; strings, ragged, complex or object input is a GeometryError (issue 10)."""
+    try:
+        arr = np.asarray(points)
+    except (TypeError, ValueError):
+        raise GeometryError("points must be a rectangular (n, 3) array of real numbers") from None
+    if arr.dtype.kind not in "fiu":
+        raise GeometryError("points must hold real numbers", dtype=str(arr.dtype))
+    return arr.astype(float)
 
 
 def _facets(p: Array) -> tuple[NDArray[np.intp], list[NDArray[np.intp]], Array, Array]:

@@ -8,9 +8,13 @@ agree): the ``core`` library (α*, projections, drivers) in the generated root a
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from runtime.errors import InvalidParameterError
 from runtime.native.paths import generated_dir
+
+if TYPE_CHECKING:
+    from runtime.native.library import Library
 
 #: artifact name -> subfolder of the generated root ("" = the root)
 ARTIFACTS: dict[str, str] = {"core": "", "franka": "franka"}
@@ -24,8 +28,27 @@ def artifact_dir(name: str, root: Path | None = None) -> Path:
     InvalidParameterError
         If ``name`` is not an artifact.
     """
-    if name not in ARTIFACTS:
+    if not isinstance(name, str) or name not in ARTIFACTS:  # a list or dict would raise TypeError
         raise InvalidParameterError(f"artifact must be one of {sorted(ARTIFACTS)}, got {name!r}",
                                     artifact=name)
     base = root or generated_dir()
     return base / ARTIFACTS[name] if ARTIFACTS[name] else base
+
+
+def library_arg(value: object, name: str = "library") -> Library:
+    """The ``library`` argument of a solver or barrier: a loaded :class:`~runtime.native.library.Library`, or
+    the core library for ``None``.
+
+    Raises
+    ------
+    InvalidParameterError
+        ``value`` is something else (a path, a string, an array): it would fail later with an AttributeError.
+    """
+    from runtime.native.library import Library, load_library
+
+    if value is None:
+        return load_library()
+    if not isinstance(value, Library):
+        raise InvalidParameterError(f"{name} must be a Library from runtime.load_library(), or None",
+                                    **{name: type(value).__name__})
+    return value

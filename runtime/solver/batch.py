@@ -20,6 +20,7 @@ if TYPE_CHECKING:
 def solve_batch(solver: MinScalingSolver, verts_a: Sequence[ArrayLike], verts_b: Sequence[ArrayLike],
                 kappa: float) -> MinScalingBatch:
     """α* and dα*/d vertices of pairs (verts_a[i], verts_b[i]) [m]; buffers are local (thread-safe)."""
+    verts_a, verts_b = _polygons("verts_a", verts_a), _polygons("verts_b", verts_b)
     n, nm = len(verts_a), solver.n_max
     if len(verts_b) != n:
         raise GeometryError("verts_a and verts_b must hold the same number of polygons",
@@ -48,3 +49,11 @@ def solve_batch(solver: MinScalingSolver, verts_a: Sequence[ArrayLike], verts_b:
         iterations=out[:, 4].astype(np.int64), grad_a=[ga[i, : na[i]] * ok[i] for i in range(n)],
         grad_b=[gb[i, : nb[i]] * ok[i] for i in range(n)], solve_time=t,
     )
+
+
+def _polygons(name: str, polys: object) -> Sequence[ArrayLike]:
+    """A sequence (list, tuple or (P, N, 2) array) of polygons; anything else is a GeometryError naming it."""
+    if isinstance(polys, (list, tuple)) or (isinstance(polys, np.ndarray) and polys.ndim >= 1):
+        return polys  # type: ignore[return-value]  # elements are checked by load_polygon
+    raise GeometryError(f"{name} must be a list, tuple or array of (N, 2) polygons",
+                        **{name: type(polys).__name__})

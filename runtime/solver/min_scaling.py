@@ -18,13 +18,15 @@ import math
 import threading
 import time
 from collections.abc import Sequence
+from numbers import Integral
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from runtime.errors import InvalidParameterError
-from runtime.native.library import Library, load_library
+from runtime.native.artifacts import library_arg
+from runtime.native.library import Library
 from runtime.solver.batch import solve_batch
 from runtime.solver.inputs import (
     check_kappa,
@@ -60,9 +62,9 @@ def lse_offset(n_edges: int, kappa: float) -> float:
     LSE ≥ max gives S_s ⊂ S; LSE ≤ max + ln(N)/κ gives S ⊂ S_s*. So α* > 1 + δ of the padded shapes
     certifies that the polygons themselves are disjoint.
     """
-    if n_edges < 3 or not kappa > 0:
-        raise InvalidParameterError("need n_edges >= 3 and kappa > 0", n_edges=n_edges, kappa=kappa)
-    return math.log(n_edges) / kappa
+    if isinstance(n_edges, bool) or not isinstance(n_edges, Integral) or n_edges < 3:
+        raise InvalidParameterError("n_edges must be an integer >= 3", n_edges=n_edges)
+    return math.log(n_edges) / check_kappa(kappa)
 
 
 class MinScalingSolver:
@@ -88,7 +90,7 @@ class MinScalingSolver:
 
     def __init__(self, max_iter: int = 50, tol: float = 1e-11, library: Library | None = None) -> None:
         self._max_iter, self._tol = check_max_iter(max_iter), check_tol(tol)
-        self.lib = library or load_library()
+        self.lib = library_arg(library)
         self.n_max = self.lib.n_max
         self._lock = threading.Lock()
         n = self.n_max
@@ -165,6 +167,8 @@ class MinScalingSolver:
             args.na = na
             args.nb = nb
             try:
+                if isinstance(kappa, bool):  # ctypes would store True as κ = 1
+                    raise TypeError
                 args.kappa = kappa
             except TypeError:
                 check_kappa(kappa)  # raises the typed error
