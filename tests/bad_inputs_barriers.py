@@ -65,7 +65,7 @@ def barrier_cases() -> Cases:
     c.add(fc, "shape_a ragged", GE, "shape", lambda f: DP(RAGGED, SQ))
     c.add(fc, "shape_a complex", GE, "shape", lambda f: DP(COMPLEX, SQ))
     c.add(fc, "2D shape_a with 3D shape_b", GE, "must both be 2D or both 3D", lambda f: DP(SQ, CUBE))
-    for k in (0.0, -5.0, math.nan):
+    for k in (0.0, -5.0, 1e-320, math.nan):
         c.add(fc, f"2D kappa = {k!r}", IP, "kappa", lambda f, k=k: DP(SQ, SQ, kappa=k))
     c.add(fc, "3D kappa = 0", IP, "kappa", lambda f: DP(CUBE, CUBE, kappa=0.0))
     c.add(fc, "3D kappa = -1", IP, "kappa", lambda f: DP(CUBE, CUBE, kappa=-1.0))
@@ -117,8 +117,9 @@ def barrier_cases() -> Cases:
           lambda f: DP3(np.array(CUBE), f.box, 20.0, f.schedule))
     c.add(d3, "shape_b octagonal prism (outline > n_max)", TM, "shape_b",
           lambda f: DP3(f.box, rt.ConvexPolytope.from_points(OCTAGONAL_PRISM), 20.0, f.schedule))
-    for name, v in (("kappa", 0.0), ("kappa", math.inf), ("max_iter", 0), ("max_iter", 1.5), ("tol", 0.0),
-                    ("hull_tol", math.nan), ("warm_start", 1), ("v_floor", -1.0), ("library", [])):
+    for name, v in (("kappa", 0.0), ("kappa", 1e-320), ("kappa", math.inf), ("max_iter", 0),
+                    ("max_iter", 1.5), ("tol", 0.0), ("hull_tol", math.nan), ("warm_start", 1),
+                    ("v_floor", -1.0), ("library", [])):
         c.add(d3, f"{name} = {v!r}", IP, name,
               lambda f, name=name, v=v: DP3(f.box, f.box, **{"kappa": 20.0, "alpha0": f.schedule, name: v}))
 

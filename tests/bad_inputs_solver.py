@@ -44,8 +44,9 @@ def solver_cases() -> Cases:
     c.add(ms, "verts_a duplicate vertex", DG, "verts_a", lambda f: msv(DUPLICATE, TRI))
     c.add(ms, "verts_b non-convex", NC, "verts_b", lambda f: msv(SQ, DART))
     c.add(ms, "verts_b NaN", NF, "verts_b", lambda f: msv(SQ, NAN_TRI))
+    c.add(ms, "verts_b of size 1e150 m", E.NotConvergedError, "non-finite", lambda f: msv(SQ, TRI * 1e150))
     c.add(ms, "verts_b 9 vertices (n_max 8)", TM, "verts_b", lambda f: msv(SQ, NONAGON + 5.0))
-    for k in (0.0, -1.0, math.nan, math.inf, "20", True, 1j):
+    for k in (0.0, -1.0, 1e-320, math.nan, math.inf, "20", True, 1j):
         c.add(ms, f"kappa = {k!r}", IP, "kappa", lambda f, k=k: msv(SQ, TRI, k))
     for w, what in ((0.5, "a scalar"), ([1, 2, 0.5, 4], "4 values"), (np.eye(2), "a 2 x 2 matrix"),
                     ([2, 0.5, 1.5], "lambda 1.5"), ([math.nan, 0, 0.5], "NaN"), ("abc", "a string")):
@@ -71,6 +72,8 @@ def solver_cases() -> Cases:
     c.add(b, "2 polygons A, 1 polygon B", GE, "same number", lambda f: f.solver.batch([SQ, SQ], [TRI]))
     c.add(b, "verts_b[1] non-convex", NC, "verts_b[1]", lambda f: f.solver.batch([SQ, SQ], [TRI, DART]))
     c.add(b, "verts_a[0] strings", GE, "verts_a[0]", lambda f: f.solver.batch([STRINGS], [TRI]))
+    c.add(b, "verts_b[0] of size 1e150 m", E.NotConvergedError, "pair",
+          lambda f: f.solver.batch([SQ], [TRI * 1e150]))
     c.add(b, "kappa = NaN", IP, "kappa", lambda f: f.solver.batch([SQ], [TRI], math.nan))
 
     pe = "MinScalingSolver.polygon_ellipse"
@@ -94,6 +97,8 @@ def solver_cases() -> Cases:
               lambda f, lam=lam: f.solver.kkt_sensitivity(SQ, TRI, 20.0, ZL, lam))
     c.add(kk, "verts_b non-convex", NC, "verts_b",
           lambda f: f.solver.kkt_sensitivity(SQ, DART, 20.0, ZL, 0.5))
+    c.add(kk, "A = B, z at their centroid (singular KKT)", E.SolverError, "singular",
+          lambda f: f.solver.kkt_sensitivity(SQ, SQ, 20.0, [0.5, 0.5], 0.5))
     c.add("lse_offset", "n_edges = 2", IP, "n_edges", lambda f: rt.lse_offset(2, 20.0))
     c.add("lse_offset", "kappa a string", IP, "kappa", lambda f: rt.lse_offset(4, "20"))
     c.add("lse_offset", "n_edges a string", IP, "n_edges", lambda f: rt.lse_offset("4", 20))
@@ -106,6 +111,7 @@ def geometry_cases() -> Cases:
     c.add(fp, "points (4, 2)", GE, "points", lambda f: pts(np.zeros((4, 2))))
     c.add(fp, "points NaN", NF, "NaN", lambda f: pts([*CUBE[:7], [math.nan, 0, 0]]))
     c.add(fp, "65 points", TM, "too many points", lambda f: pts(np.arange(195.0).reshape(65, 3) ** 2))
+    c.add(fp, "coordinates of 1e200 m", GE, "within", lambda f: pts(np.array(CUBE) * 1e200))
     c.add(fp, "coplanar points", DG, "volume", lambda f: pts(SQUARE_3D))
     c.add(fp, "3 points", DG, "4 points", lambda f: pts(CUBE[:3]))
     c.add(fp, "strings", GE, "points", lambda f: pts([["0", "0", "0"]] * 4))
@@ -114,6 +120,7 @@ def geometry_cases() -> Cases:
     for v in (0.0, -1.0, math.inf, math.nan, "1", [1.0, 2.0], None, True):
         c.add("ConvexPolytope.box", f"lx = {v!r}", GE, "side lengths",
               lambda f, v=v: rt.ConvexPolytope.box(v, 1.0, 1.0))
+    c.add("ConvexPolytope.box", "lx = 1e300", GE, "within", lambda f: rt.ConvexPolytope.box(1e300, 1.0, 1.0))
     for v in ("nope", ["core"], None, 0):
         c.add("load_library", f"artifact = {v!r}", IP, "artifact", lambda f, v=v: rt.load_library(v))
     return c

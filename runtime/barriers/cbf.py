@@ -17,7 +17,7 @@ from typing import Any
 from runtime.barriers.barrier import Alpha0Schedule, CbfEvaluation
 from runtime.barriers.options import check_names, positive
 from runtime.errors import GeometryError
-from runtime.solver.inputs import real_array
+from runtime.solver.inputs import KAPPA_MIN, real_array
 from runtime.solver.min_scaling import lse_offset
 
 
@@ -51,7 +51,7 @@ class DirectionalProjectionCbf:
         if _dimension(shape_b) != dim:
             raise GeometryError("shapes A and B must both be 2D or both 3D")
         self.dim = dim
-        kappa = positive("kappa", kappa)  # checked in 2D too, where eq. 42 does not use it
+        kappa = positive("kappa", kappa, KAPPA_MIN)  # checked in 2D too, where eq. 42 does not use it
         if dim == 2:
             from runtime.barriers.cbf2d import DirectionalProjectionCbf2D
 

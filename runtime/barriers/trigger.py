@@ -43,10 +43,12 @@ def centroid_cosine(pos_a: Array, vel_a: Array, pos_b: Array, vel_b: Array) -> f
 
 
 def distance_rate(ev: CbfEvaluation, schedule: Alpha0Schedule) -> float:
-    """ḋ_min [m/s] from α̇0 = −τ e^{−τ d_min} ḋ_min (eq. 37); 0 for a constant α0 or at contact."""
+    """ḋ_min [m/s] from α̇0 = −τ e^{−τ d_min} ḋ_min (eq. 37); 0 for a constant α0, at contact, and where
+    e^{−τ d_min} underflows to 0 (τ·d_min > ~745: α0 = δ there holds no distance rate)."""
     if schedule.constant is not None or ev.d_min <= 0.0:
         return 0.0
-    return -ev.alpha0_dot / (schedule.tau * math.exp(-schedule.tau * ev.d_min))
+    scale = schedule.tau * math.exp(-schedule.tau * ev.d_min)
+    return -ev.alpha0_dot / scale if scale > 0.0 else 0.0
 
 
 def extended_trigger(

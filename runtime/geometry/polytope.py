@@ -28,6 +28,8 @@ Array = NDArray[np.float64]
 
 #: Largest input point count accepted by the brute-force facet search.
 MAX_INPUT_POINTS = 64
+#: Largest |coordinate| [m] accepted: squares of differences must stay finite in double precision.
+MAX_COORDINATE = 1e150
 #: Relative tolerance of the facet search (distances against tol · bounding-box diagonal).
 REL_TOL = 1e-9
 
@@ -81,6 +83,10 @@ class ConvexPolytope:
             raise GeometryError("points must be an (n, 3) array", shape=p.shape)
         if not np.all(np.isfinite(p)):
             raise NonFiniteInputError("polytope points hold NaN or inf", n=p.shape[0])
+        big = float(np.max(np.abs(p))) if p.size else 0.0
+        if big > MAX_COORDINATE:
+            raise GeometryError(f"points must lie within {MAX_COORDINATE:g} m of the origin (squared "
+                                "distances of the facet search would overflow)", max_abs=big)
         if p.shape[0] > MAX_INPUT_POINTS:
             raise TooManyVerticesError(
                 "too many points for the facet search; pass the polytope's vertices only",

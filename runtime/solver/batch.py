@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike
 
-from runtime.errors import GeometryError
+from runtime.errors import GeometryError, NotConvergedError
 from runtime.solver.inputs import check_kappa, load_polygon, raise_status
 from runtime.solver.result import MinScalingBatch
 
@@ -43,6 +43,10 @@ def solve_batch(solver: MinScalingSolver, verts_a: Sequence[ArrayLike], verts_b:
         i = int(bad[0])
         raise_status(int(status[i]), {"A": int(na[i]), "B": int(nb[i])}, {"A": "verts_a", "B": "verts_b"},
                      kappa, pair=i)
+    nf = np.flatnonzero(~np.isfinite(out[:, :3]).all(axis=1))
+    if nf.size:  # status non_finite: never hand back a NaN α
+        raise NotConvergedError("the alpha* solver ended in a non-finite iterate (coordinates near the "
+                                "double range, ~1e150 m, or an extreme kappa)", pair=int(nf[0]))
     ok = status == 0
     return MinScalingBatch(
         alpha=out[:, 0].copy(), z=out[:, 1:3].copy(), lam=out[:, 3].copy(), converged=ok,

@@ -7,6 +7,7 @@ the geometric ones (convexity, degeneracy, finiteness) and its status codes are 
 from __future__ import annotations
 
 import math
+import sys
 from numbers import Integral, Real
 
 import numpy as np
@@ -16,6 +17,9 @@ from runtime.errors import GeometryError, InvalidParameterError, TooManyVertices
 
 Array = NDArray[np.float64]
 
+#: Smallest κ accepted: the smallest normal double. Below it (subnormal κ) the LSE offset ln(N)/κ of eq. 22
+#: overflows and the solve ends in a non-finite iterate.
+KAPPA_MIN = sys.float_info.min
 MAX_ITER_LIMIT = 10_000  # Newton iterations per phase; far beyond any solve (a few dozen), well inside C int
 _REAL_KINDS = "fiu"  # numpy dtype kinds accepted as coordinates: float, signed and unsigned integer
 
@@ -37,9 +41,9 @@ def check_tol(tol: object) -> float:
 
 
 def check_kappa(kappa: object) -> float:
-    """LogSumExp sharpness κ (eq. 23) as a positive finite float."""
-    if isinstance(kappa, bool) or not isinstance(kappa, Real) or not 0.0 < float(kappa) < math.inf:
-        raise InvalidParameterError("kappa must be positive and finite", kappa=kappa)
+    """LogSumExp sharpness κ (eq. 23) as a finite float ≥ :data:`KAPPA_MIN` (positive, not subnormal)."""
+    if isinstance(kappa, bool) or not isinstance(kappa, Real) or not KAPPA_MIN <= float(kappa) < math.inf:
+        raise InvalidParameterError("kappa must be positive and finite (and not subnormal)", kappa=kappa)
     return float(kappa)
 
 

@@ -24,11 +24,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from runtime.errors import InvalidParameterError
+from runtime.errors import InvalidParameterError, NotConvergedError, SolverError
 from runtime.native.artifacts import library_arg
 from runtime.native.library import Library
 from runtime.solver.batch import solve_batch
 from runtime.solver.inputs import (
+    KAPPA_MIN,
     check_kappa,
     check_max_iter,
     check_tol,
@@ -148,6 +149,11 @@ class MinScalingSolver:
         if status == 0:
             return MinScaling(alpha, np.array((zx, zy)), lam, ga, gb, dza, dzb, int(iters), True,
                               "converged", res, int(flags), t)
+        if not math.isfinite(alpha + zx + zy):  # status non_finite: never hand back a NaN α
+            raise NotConvergedError(
+                "the alpha* solver ended in a non-finite iterate (coordinates near the double range, "
+                "~1e150 m, or an extreme kappa)", status=STATUS_NAMES.get(status, str(status)),
+                iterations=int(iters))
         return MinScaling(alpha, np.array((zx, zy)), lam, None, None, None, None, int(iters), False,
                           STATUS_NAMES.get(status, str(status)), res, int(flags), t)
 
@@ -167,11 +173,11 @@ class MinScalingSolver:
             args.na = na
             args.nb = nb
             try:
-                if isinstance(kappa, bool):  # ctypes would store True as κ = 1
+                if isinstance(kappa, bool) or not kappa >= KAPPA_MIN:  # True (ctypes: κ = 1), NaN, subnormal
                     raise TypeError
-                args.kappa = kappa
-            except TypeError:
-                check_kappa(kappa)  # raises the typed error
+                args.kappa = kappa  # the C driver rejects κ ≤ 0 and inf
+            except (TypeError, ValueError):  # ValueError: an array compared with KAPPA_MIN
+                args.kappa = check_kappa(kappa)  # the typed error, or a Real ctypes does not take (Fraction)
             args.warm = self._warm_ptr(warm_start)
             if gradients != self._args_grad or dz != self._args_dz:
                 args.grad_a, args.grad_b = (p["_ga"], p["_gb"]) if gradients else (None, None)
@@ -201,6 +207,13 @@ class MinScalingSolver:
         """dα*/dθ and dz*/dθ from the KKT linear system (eqs. 11–13) at a given (z [m], λ ∈ (0, 1)).
 
         The solver's own gradients use the envelope form instead; this is the cross-check.
+
+        Raises
+        ------
+        GeometryError subclasses, InvalidParameterError
+            Bad vertices, κ, z or λ (named).
+        SolverError
+            The KKT matrix is singular at (z, λ), e.g. for two polygons with the same centroid.
         """
         kappa = check_kappa(kappa)
         with self._lock:
@@ -212,11 +225,15 @@ class MinScalingSolver:
                            p["_dzb"])
             if st < 0:
                 raise_status(st, {"A": na, "B": nb}, _AB, kappa)
-            return (
+            out = (
                 self._ga[:na].copy(), self._gb[:nb].copy(),
                 self._dza.reshape(-1)[: 4 * na].reshape(2, na, 2).copy(),
                 self._dzb.reshape(-1)[: 4 * nb].reshape(2, nb, 2).copy(),
             )
+        if not all(np.isfinite(x).all() for x in out):  # a singular KKT matrix, e.g. coinciding centroids
+            raise SolverError("kkt_sensitivity: the KKT system is singular at this (z, lam); no sensitivity",
+                              z=np.asarray(z).tolist(), lam=lam, kappa=kappa)
+        return out
 
     def polygon_ellipse(
         self, verts_a: ArrayLike, ellipse_b: ArrayLike, kappa: float = 20.0,
