@@ -53,7 +53,7 @@ def _ev3(i: int, v: Any, **kw: Any) -> Call:
 def barrier_cases() -> Cases:
     c = Cases()
     a0 = "Alpha0Schedule"
-    for v in (0.0, -1.0, math.nan, "1", np.ones(2)):
+    for v in (0.0, -1.0, 1e300, math.nan, "1", np.ones(2)):
         c.add(a0, f"tau = {v!r}", IP, "tau", lambda f, v=v: rt.Alpha0Schedule(tau=v))
     for v in (-0.1, math.inf, None):
         c.add(a0, f"delta = {v!r}", IP, "delta", lambda f, v=v: rt.Alpha0Schedule(delta=v))
@@ -109,6 +109,8 @@ def barrier_cases() -> Cases:
     c.add(e2, "pos_b inf", NF, "NaN", _ev2(3, [math.inf, 0.0]))
     c.add(e2, "v_B - v_A overflows", NF, "NaN or inf",
           lambda f: f.cbf2d.evaluate([0, 0], 0.0, [-1e308, 0], [5, 0], 0.0, [1e308, 0]))
+    c.add(e2, "poses 1e300 m apart (alpha0_dot NaN)", NF, "too large",
+          lambda f: f.cbf2d.evaluate([0, 1e300], 0.0, [2e8, 0.0], [1e300, 1e300], 0.0, [0.0, 0.0]))
     c.add(e2, "heading_rate_a inf", NF, "NaN", _ev2(0, [0.0, 0.0], heading_rate_a=math.inf))
     c.add(e2, "heading_rate_b a list", IP, "heading_rate_b", _ev2(0, [0.0, 0.0], heading_rate_b=[1.0]))
 

@@ -61,7 +61,8 @@ def _check_alpha(r: Any, a: Any, b: Any, kappa: float) -> None:
         assert r.alpha > 0 and 0 < r.lam < 1
         assert np.all(np.isfinite(r.grad_a)) and np.all(np.isfinite(r.grad_b))
         ub = upper_bound(np.asarray(a, float), np.asarray(b, float), kappa, r.z)
-        assert abs(ub - r.alpha) <= 1e-6 * r.alpha, (ub, r.alpha)
+        if math.isfinite(ub):  # the CasADi reference itself under/overflows for shapes of ~1e-150 m
+            assert abs(ub - r.alpha) <= 1e-6 * r.alpha + 1e-12, (ub, r.alpha)
 
 
 @FUZZ
@@ -75,7 +76,7 @@ def test_min_scaling_fuzz(a: Any, b: Any, kappa: Any, warm: Any) -> None:
     s = attempt(lambda: rt.min_scaling(b, a, kappa))  # α* is symmetric in A and B
     assert s is not None
     if r.converged and s.converged:
-        assert abs(s.alpha - r.alpha) <= RTOL * r.alpha
+        assert abs(s.alpha - r.alpha) <= RTOL * r.alpha + 1e-12  # absolute part: α* ~ 1e-16 is rounding
 
 
 @FUZZ
@@ -186,7 +187,8 @@ def test_cbf2d_evaluate_fuzz(fx: Fixtures, pa: Any, ha: Any, va: Any, pb: Any, h
     v_rel = np.subtract(vb, va, dtype=float)
     speed = float(np.hypot(*v_rel))
     assert ev.active == (speed >= fx.cbf2d.v_floor and float(x_rel @ v_rel) <= 0.0)  # eq. 36
-    assert abs(ev.d_min - fx.cbf2d.distance(pa, ha, pb, hb).distance) <= 1e-9 * (1 + ev.d_min)
+    if max(map(abs, [*pa, *pb])) < 1e12:  # the NumPy distance2d returns NaN at ~4.5e15 m (see report)
+        assert abs(ev.d_min - fx.cbf2d.distance(pa, ha, pb, hb).distance) <= 1e-9 * (1 + ev.d_min)
 
 
 @FUZZ

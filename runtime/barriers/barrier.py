@@ -19,9 +19,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from runtime.barriers.options import non_negative, positive
+from runtime.errors import InvalidParameterError
 
 Array = NDArray[np.float64]
 _R = TypeVar("_R")
+#: Largest decay rate τ [1/m] of eq. 37 accepted: τ·ḋ_min stays finite for any |ḋ_min| ≤ 1e150 m/s.
+TAU_MAX = 1e150
 
 
 @dataclass(frozen=True)
@@ -236,7 +239,10 @@ class Alpha0Schedule:
 
     def __post_init__(self) -> None:
         if self.constant is None:
-            object.__setattr__(self, "tau", positive("tau", self.tau))
+            tau = positive("tau", self.tau)
+            if tau > TAU_MAX:  # α̇0 = −τ e^{−τ d} ḋ would overflow for ordinary rates
+                raise InvalidParameterError(f"tau must be at most {TAU_MAX:g} 1/m", tau=self.tau)
+            object.__setattr__(self, "tau", tau)
         object.__setattr__(self, "delta", non_negative("delta", self.delta))
         if self.constant is not None:
             object.__setattr__(self, "constant", positive("alpha0", self.constant))

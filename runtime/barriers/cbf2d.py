@@ -37,7 +37,7 @@ from runtime.barriers.barrier import Alpha0Schedule, CbfEvaluation
 from runtime.barriers.base import ProjectionBarrier
 from runtime.barriers.native import NativeDriver
 from runtime.barriers.options import DEFAULT_FD_STEP, DEFAULT_V_FLOOR, BarrierOptions, positive
-from runtime.errors import InvalidParameterError
+from runtime.errors import InvalidParameterError, NonFiniteInputError
 from runtime.geometry.distance2d import DistanceResult, stacked_distance
 from runtime.geometry.polygon import check_polygon
 from runtime.geometry.polygon2d import as_ccw, pad_vertices
@@ -200,6 +200,9 @@ class DirectionalProjectionCbf2D(ProjectionBarrier):
             g = (
                 self._out_grad.copy()
             )  # zero when inactive unless gradients="always" (the C pipeline clears it)
+        if not math.isfinite(alpha0 + alpha0_dot + d_min):  # e.g. ḋ_min overflows at ~1e300 m
+            raise NonFiniteInputError("the state is too large: d_min, alpha0 or its rate is not finite",
+                                      d_min=d_min, alpha0=alpha0, alpha0_dot=alpha0_dot)
         timings = {"c": t2 - t1, "total": time.perf_counter() - t0} if timed else {}
         if speed < self.v_floor:
             return self._below_floor(alpha0, alpha0_dot, d_min, timings)

@@ -220,6 +220,9 @@ class DirectionalProjectionCbf3D(ProjectionBarrier):
             check_omega("omega_a", omega_a)
             check_omega("omega_b", omega_b)
             d_min, a0, a0dot = self._alpha0(vel_a, vel_b, omega_a, omega_b)
+            if not math.isfinite(a0 + a0dot + d_min):  # e.g. ḋ_min overflows for huge states
+                raise NonFiniteInputError("the state is too large: d_min, alpha0 or its rate is not finite",
+                                          d_min=d_min, alpha0=a0, alpha0_dot=a0dot)
             t2 = time.perf_counter() if timed else 0.0
             if moving and self.warm_start:  # the warm start is out[1:4] = (z, λ) itself (dp3d.h aliasing)
                 # A solution on the λ boundary (head-on) or from the dual fallback is a poor Newton start.
