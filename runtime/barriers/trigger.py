@@ -43,10 +43,12 @@ def centroid_cosine(pos_a: Array, vel_a: Array, pos_b: Array, vel_b: Array) -> f
 
 
 def distance_rate(ev: CbfEvaluation, schedule: Alpha0Schedule) -> float:
-    """ḋ_min [m/s] from α̇0 = −τ e^{−τ d_min} ḋ_min (eq. 37); 0 for a constant α0 or at contact."""
+    """ḋ_min [m/s] from α̇0 = −τ e^{−τ d_min} ḋ_min (eq. 37); 0 for a constant α0, at contact, and where
+    e^{−τ d_min} underflows to 0 (τ·d_min > ~745: α0 = δ there holds no distance rate)."""
     if schedule.constant is not None or ev.d_min <= 0.0:
         return 0.0
-    return -ev.alpha0_dot / (schedule.tau * math.exp(-schedule.tau * ev.d_min))
+    scale = schedule.tau * math.exp(-schedule.tau * ev.d_min)
+    return -ev.alpha0_dot / scale if scale > 0.0 else 0.0
 
 
 def extended_trigger(
@@ -113,6 +115,10 @@ class LatchedBarrier:
         self.latched_only = False
 
     def evaluate(self, *args: Any, **kwargs: Any) -> CbfEvaluation:
+        if len(args) < 6:  # the latch reads the positions and velocities by position
+            raise InvalidParameterError(
+                "LatchedBarrier.evaluate takes the six states (pos_a, orientation_a, vel_a, pos_b, "
+                "orientation_b, vel_b) as positional arguments", n_positional=len(args))
         ev: CbfEvaluation = self.barrier.evaluate(*args, **kwargs)
         pos_a, vel_a, pos_b, vel_b = (np.asarray(args[i], dtype=float) for i in (0, 2, 3, 5))
         latched = extended_trigger(

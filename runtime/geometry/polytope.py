@@ -28,6 +28,8 @@ Array = NDArray[np.float64]
 
 #: Largest input point count accepted by the brute-force facet search.
 MAX_INPUT_POINTS = 64
+#: Largest |coordinate| [m] accepted: squares of differences must stay finite in double precision.
+MAX_COORDINATE = 1e150
 #: Relative tolerance of the facet search (distances against tol · bounding-box diagonal).
 REL_TOL = 1e-9
 
@@ -76,11 +78,15 @@ class ConvexPolytope:
         NonFiniteInputError, TooManyVerticesError, DegeneratePolygonError
             For NaN/inf, more than :data:`MAX_INPUT_POINTS` points, or points spanning no volume.
         """
-        p = np.asarray(points, dtype=float)
+        p = _real_points(points)
         if p.ndim != 2 or p.shape[1] != 3:
             raise GeometryError("points must be an (n, 3) array", shape=p.shape)
         if not np.all(np.isfinite(p)):
             raise NonFiniteInputError("polytope points hold NaN or inf", n=p.shape[0])
+        big = float(np.max(np.abs(p))) if p.size else 0.0
+        if big > MAX_COORDINATE:
+            raise GeometryError(f"points must lie within {MAX_COORDINATE:g} m of the origin (squared "
+                                "distances of the facet search would overflow)", max_abs=big)
         if p.shape[0] > MAX_INPUT_POINTS:
             raise TooManyVerticesError(
                 "too many points for the facet search; pass the polytope's vertices only",
@@ -103,6 +109,9 @@ class ConvexPolytope:
     @classmethod
     def box(cls, lx: float, ly: float, lz: float) -> ConvexPolytope:
         """Cuboid with full side lengths (lx, ly, lz) [m] along the body axes, centred at the origin."""
+        if not all(isinstance(s, (int, float, np.integer, np.floating)) and not isinstance(s, bool)
+                   for s in (lx, ly, lz)):
+            raise GeometryError("box side lengths must be real numbers", size=[lx, ly, lz])
         size = np.array([lx, ly, lz], dtype=float)
         if not (np.all(np.isfinite(size)) and np.all(size > 0)):
             raise GeometryError("box side lengths must be positive and finite", size=size.tolist())
@@ -157,6 +166,17 @@ class ConvexPolytope:
         q = np.atleast_2d(np.asarray(points_body, dtype=float))
         # q has ndim ≥ 2, so the reduction is always an array; asarray returns it unchanged (no copy).
         return np.asarray(np.all(q @ self.normals.T <= self.offsets + tol, axis=1), dtype=np.bool_)
+
+
+def _real_points(points: ArrayLike) -> Array:
+    """``points`` as a float array; strings, ragged, complex or object input is a GeometryError (issue 10)."""
+    try:
+        arr = np.asarray(points)
+    except (TypeError, ValueError):
+        raise GeometryError("points must be a rectangular (n, 3) array of real numbers") from None
+    if arr.dtype.kind not in "fiu":
+        raise GeometryError("points must hold real numbers", dtype=str(arr.dtype))
+    return arr.astype(float)
 
 
 def _facets(p: Array) -> tuple[NDArray[np.intp], list[NDArray[np.intp]], Array, Array]:
