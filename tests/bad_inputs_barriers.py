@@ -119,7 +119,7 @@ def barrier_cases() -> Cases:
           lambda f: DP3(np.array(CUBE), f.box, 20.0, f.schedule))
     c.add(d3, "shape_b octagonal prism (outline > n_max)", TM, "shape_b",
           lambda f: DP3(f.box, rt.ConvexPolytope.from_points(OCTAGONAL_PRISM), 20.0, f.schedule))
-    for name, v in (("kappa", 0.0), ("kappa", 1e-320), ("kappa", math.inf), ("max_iter", 0),
+    for name, v in (("kappa", 0.0), ("kappa", 1e-320), ("kappa", 1e12), ("kappa", math.inf), ("max_iter", 0),
                     ("max_iter", 1.5), ("tol", 0.0), ("hull_tol", math.nan), ("warm_start", 1),
                     ("v_floor", -1.0), ("library", [])):
         c.add(d3, f"{name} = {v!r}", IP, name,

@@ -53,7 +53,7 @@ from runtime.geometry.hull import DEFAULT_REL_TOL
 from runtime.geometry.polytope import ConvexPolytope
 from runtime.native.artifacts import library_arg
 from runtime.native.library import Library
-from runtime.solver.inputs import KAPPA_MIN
+from runtime.solver.inputs import KAPPA_MAX_BARRIER, KAPPA_MIN
 
 Array = NDArray[np.float64]
 #: Largest α* iteration cap accepted.
@@ -108,6 +108,10 @@ class DirectionalProjectionCbf3D(ProjectionBarrier):
             alpha0, BarrierOptions.checked(v_floor, alpha0_rate, fd_step, gradients, record_timings), dim=3
         )
         self.kappa = positive("kappa", kappa, KAPPA_MIN)  # subnormal κ: ln(N)/κ overflows
+        if self.kappa > KAPPA_MAX_BARRIER:
+            raise InvalidParameterError(
+                f"kappa must be <= {KAPPA_MAX_BARRIER:g} (the α* solve cannot resolve a sharper padding)",
+                kappa=kappa)
         self.warm_start = flag("warm_start", warm_start)
         iters, tol_, htol = (
             count("max_iter", max_iter, 1, MAX_ITER_LIMIT),

@@ -20,6 +20,10 @@ Array = NDArray[np.float64]
 #: Smallest κ accepted: the smallest normal double. Below it (subnormal κ) the LSE offset ln(N)/κ of eq. 22
 #: overflows and the solve ends in a non-finite iterate.
 KAPPA_MIN = sys.float_info.min
+#: Largest κ a barrier accepts. Beyond it the padding ln(N)/κ (< 2e-10) is below what the α* Newton solve
+#: resolves in double precision: measured on 150 random 3D barrier evaluations each, no failure up to
+#: κ = 1e10, then NotConvergedError in 1 at 1e12, 3 at 1e15 and 119 at 1e18.
+KAPPA_MAX_BARRIER = 1e10
 MAX_ITER_LIMIT = 10_000  # Newton iterations per phase; far beyond any solve (a few dozen), well inside C int
 _REAL_KINDS = "fiu"  # numpy dtype kinds accepted as coordinates: float, signed and unsigned integer
 
