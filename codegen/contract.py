@@ -213,6 +213,8 @@ STATUSES: tuple[Status, ...] = (
     Status("DP3D_HULL_TOO_MANY", -43, "TooManyVerticesError",
            "a projected hull has more vertices than n_max; regenerate with `python -m codegen --n-max N` "
            "and rebuild"),
+    Status("DP3D_BAD_ROTATION", -44, "InvalidParameterError",
+           "rot_a or rot_b is not a proper rotation matrix to 1e-6 (RR^T = I, det R = +1)"),
     Status("HULL2D_BAD_COUNT", -50, "InvalidParameterError", "hull2d: point count outside [1, HULL2D_MAX]"),
     Status("HULL2D_NONFINITE", -51, "NonFiniteInputError", "hull2d: NaN or inf coordinate"),
 )

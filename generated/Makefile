@@ -14,7 +14,7 @@ all: $(OUT)/libdpcbf.so
 
 $(OUT)/libdpcbf.so: $(GEN_SRC) $(DRV_SRC) $(wildcard *.h) $(wildcard $(CSRC)/*.h)
 	$(CC) $(CFLAGS) -I. -I$(CSRC) $(GEN_SRC) $(DRV_SRC) -o $@ $(LIBS)
-	printf '{"stamp_version": 1, "library": "%s", "size": %s, "sha256": "%s", "manifest_hash": "51214c1888feb04abe13853a1069ba2fc7d7c0b7f0e2ae1b8745e48b6c115ec4", "compiler": "%s", "cflags": []}\n' libdpcbf.so $$(wc -c < $@) $$(sha256sum $@ | cut -d' ' -f1) "$(CC)" > $@.stamp.json
+	printf '{"stamp_version": 1, "library": "%s", "size": %s, "sha256": "%s", "manifest_hash": "91f75b223b694a53b0b9d578746ca7f6ff2c7769efdf4853af27516d4f3cf3df", "compiler": "%s", "cflags": []}\n' libdpcbf.so $$(wc -c < $@) $$(sha256sum $@ | cut -d' ' -f1) "$(CC)" > $@.stamp.json
 
 clean:
 	rm -f $(OUT)/libdpcbf.so $(OUT)/libdpcbf.so.stamp.json

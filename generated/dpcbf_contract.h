@@ -33,6 +33,7 @@ typedef enum {
     DPCBF_DP3D_NONFINITE = -41, /* non-finite pose, vertex or velocity reached the C pipeline (or v_rel = 0) */
     DPCBF_DP3D_HULL_DEGENERATE = -42, /* a projected hull has fewer than 3 vertices (flat polytope?) */
     DPCBF_DP3D_HULL_TOO_MANY = -43, /* a projected hull has more vertices than n_max; regenerate with `python -m codegen --n-max N` and rebuild */
+    DPCBF_DP3D_BAD_ROTATION = -44, /* rot_a or rot_b is not a proper rotation matrix to 1e-6 (RR^T = I, det R = +1) */
     DPCBF_HULL2D_BAD_COUNT = -50, /* hull2d: point count outside [1, HULL2D_MAX] */
     DPCBF_HULL2D_NONFINITE = -51, /* hull2d: NaN or inf coordinate */
 } dpcbf_status;

@@ -106,8 +106,24 @@ static int dp3d_alpha(const double *qa, int ka, const double *ra, const double *
 
 #endif
 
+/* Largest entry of |R R^T - I| and |det R - 1| for a row-major R (runtime/barriers/state3d.py, same formula). */
+static double rotation_deviation(const double *r) {
+    double a = r[0], b = r[1], c = r[2], d = r[3], e = r[4], f = r[5], g = r[6], h = r[7], k = r[8];
+    double dev[7] = {a * a + b * b + c * c - 1.0, d * d + e * e + f * f - 1.0, g * g + h * h + k * k - 1.0,
+                     a * d + b * e + c * f, a * g + b * h + c * k, d * g + e * h + f * k,
+                     a * (e * k - f * h) - b * (d * k - f * g) + c * (d * h - e * g) - 1.0};
+    double worst = 0.0;
+    for (int i = 0; i < 7; ++i) worst = fmax(worst, fabs(dev[i]));
+    return worst;
+}
+
+#define ROTATION_TOL 1e-6 /* runtime/barriers/state3d.py ROTATION_TOL */
+
 int DP_SYM(dp3d_call)(const DP_SYM(dp3d_args) *a) {
     const double *x = a->state;
+    /* !(<=): a NaN deviation is rejected too */
+    if (!(rotation_deviation(x + 3) <= ROTATION_TOL) || !(rotation_deviation(x + 15) <= ROTATION_TOL))
+        return DPCBF_DP3D_BAD_ROTATION;
     return dp3d_alpha(a->qa, a->ka, x, x + 3, a->qb, a->kb, x + 12, x + 15, x + 24, a->kappa, a->warm,
                       a->max_iter, a->tol, a->hull_tol, a->out, a->grad, a->hull_a, a->hull_b);
 }

@@ -12,7 +12,7 @@ from __future__ import annotations
 import ctypes as C
 from typing import Any
 
-from runtime.errors import DpcbfError
+from runtime.errors import DpcbfError, GeneratedCodeStale
 from runtime.native.contract import current
 
 _CONTRACT = current()
@@ -35,10 +35,17 @@ def _size(struct: str) -> int:
 #: ``dp2d_result``: length, index of |v_rel|, start of the gradients (grad_a then grad_b).
 DP2D_OUT_SIZE, DP2D_OUT_SPEED, DP2D_OUT_GRAD = (
     _size("dp2d_result"), _index("dp2d_result", "speed"), _index("dp2d_result", "grad_a"))
+#: The 2D barrier unpacks ``dp2d_result[:DP2D_OUT_SPEED + 1]`` in one ``tolist`` in this order.
+DP2D_HEAD = ("h", "alpha", "alpha0", "alpha0_dot", "d_min", "active", "overlap", "speed")
+if [_index("dp2d_result", f) for f in DP2D_HEAD] != list(range(len(DP2D_HEAD))):
+    raise GeneratedCodeStale("dp2d_result fields are not in the order runtime/barriers/cbf2d.py unpacks; "
+                             "update DP2D_HEAD there and here, then run `make generate && make build`")
 #: ``dp3d_result``: length, iterations, residual, flags, the two hull sizes.
 DP3D_OUT_SIZE, DP3D_OUT_ITER, DP3D_OUT_RESIDUAL, DP3D_OUT_FLAGS, DP3D_OUT_HULLS = (
     _size("dp3d_result"), _index("dp3d_result", "iterations"), _index("dp3d_result", "residual"),
     _index("dp3d_result", "flags"), _index("dp3d_result", "n_hull_a"))
+#: Status of ``dp3d_call`` for a rotation that is not proper to 1e-6 (the Python side names it).
+DP3D_BAD_ROTATION = _CONTRACT.status["DP3D_BAD_ROTATION"]
 #: Solver flag bits after which the next solve starts cold (dual fallback, boundary λ).
 FLAG_NO_WARM = _CONTRACT.flags["DUAL_FALLBACK"] | _CONTRACT.flags["BOUNDARY"]
 

@@ -45,6 +45,9 @@ from runtime.native.artifacts import library_arg
 from runtime.solver.inputs import real_array
 
 DEFAULT_SMOOTHING = 1.0e-3  # m
+# Inputs that need no string check (the common per-step case): float64 arrays and real scalars.
+_NDARRAY, _FLOAT64 = np.ndarray, np.dtype(np.float64)
+_REAL = frozenset({float, int, np.float64})
 _STATE_NAMES = (
     "pos_a",
     "pos_a",
@@ -119,7 +122,9 @@ class DirectionalProjectionCbf2D(ProjectionBarrier):
         self._mb = (np.arange(k) < self.shape_b.shape[0]).astype(float)
         self._x = np.zeros(12)  # p_A, θ_A, v_A, ω_A, p_B, θ_B, v_B, ω_B (dp2d.h)
         self._out = np.zeros(DP2D_OUT_SIZE)
-        self._out_head, self._out_grad = self._out[:6], self._out[DP2D_OUT_GRAD:]  # h … active; gradients
+        # h … active, overlap, |v_rel| (contract order: one tolist per call); both gradients
+        self._out_head, self._out_grad = self._out[:DP2D_OUT_SPEED + 1], self._out[DP2D_OUT_GRAD:]
+        self._call = self._driver.call  # bound once: the per-call path skips an attribute lookup
         sched, a = self.alpha0, self._driver.args
         a.va, a.vb, a.ma, a.mb = (
             self._va.ctypes.data,
@@ -184,19 +189,22 @@ class DirectionalProjectionCbf2D(ProjectionBarrier):
                     raise ValueError("not 2-vectors")
                 x = (pa[0], pa[1], heading_a, va[0], va[1], heading_rate_a,  # dp2d.h layout
                      pb[0], pb[1], heading_b, vb[0], vb[1], heading_rate_b)  # fmt: skip
-                sum(x)  # TypeError on a string, which the copy below would parse as a number
+                if not (type(pa) is type(va) is type(pb) is type(vb) is _NDARRAY and pa.dtype is va.dtype
+                        is pb.dtype is vb.dtype is _FLOAT64 and type(heading_a) in _REAL
+                        and type(heading_b) in _REAL and type(heading_rate_a) in _REAL
+                        and type(heading_rate_b) in _REAL):
+                    sum(x)  # TypeError on a string, which the copy below would parse as a number
                 self._x[:] = x
             except (TypeError, ValueError, IndexError):
                 raise _state_error(
                     pos_a, heading_a, vel_a, pos_b, heading_b, vel_b, heading_rate_a, heading_rate_b
                 ) from None
             t1 = time.perf_counter() if timed else 0.0
-            st = self._driver.call()
+            st = self._call()
             t2 = time.perf_counter() if timed else 0.0
             if st:
                 raise self._driver.error(st, **self._context())
-            _, alpha, alpha0, alpha0_dot, d_min, active = self._out_head.tolist()
-            speed = float(self._out[DP2D_OUT_SPEED])
+            _, alpha, alpha0, alpha0_dot, d_min, active, _, speed = self._out_head.tolist()
             g = (
                 self._out_grad.copy()
             )  # zero when inactive unless gradients="always" (the C pipeline clears it)

@@ -30,6 +30,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from runtime.barriers.abi import (
+    DP3D_BAD_ROTATION,
     DP3D_OUT_FLAGS,
     DP3D_OUT_HULLS,
     DP3D_OUT_ITER,
@@ -201,8 +202,9 @@ class DirectionalProjectionCbf3D(ProjectionBarrier):
             speed = math.hypot(vx, vy, vz)
             if not math.isfinite(speed + sum(x)):  # a NaN pose would poison coal's state for later calls
                 raise NonFiniteInputError("state holds NaN or inf (or v_B − v_A overflows)", state=x)
-            check_rotations(x)
             moving = speed >= self.v_floor
+            if not moving:  # no C call below the floor: check the rotations here (else dp3d_call does)
+                check_rotations(x)
             active = want_grad = False
             s = 1.0
             if moving:
@@ -219,6 +221,8 @@ class DirectionalProjectionCbf3D(ProjectionBarrier):
                     v[:] = x[24:27]  # α̇0 below uses the true v_rel
                 if st != 0:
                     self._have_warm = False
+                    if st == DP3D_BAD_ROTATION:
+                        check_rotations(x)  # raises, naming the matrix and its deviation
                     raise self._driver.error(st, **self._context())
             t1 = time.perf_counter() if timed else 0.0
             check_omega("omega_a", omega_a)
