@@ -124,7 +124,7 @@ class DirectionalProjectionCbf2D(ProjectionBarrier):
         self._out = np.zeros(DP2D_OUT_SIZE)
         # h … active, overlap, |v_rel| (contract order: one tolist per call); both gradients
         self._out_head, self._out_grad = self._out[:DP2D_OUT_SPEED + 1], self._out[DP2D_OUT_GRAD:]
-        self._call = self._driver.call  # bound once: the per-call path skips an attribute lookup
+        self._cfn, self._cptr = self._driver.bound_call()  # the per-call path calls ctypes directly
         sched, a = self.alpha0, self._driver.args
         a.va, a.vb, a.ma, a.mb = (
             self._va.ctypes.data,
@@ -200,7 +200,7 @@ class DirectionalProjectionCbf2D(ProjectionBarrier):
                     pos_a, heading_a, vel_a, pos_b, heading_b, vel_b, heading_rate_a, heading_rate_b
                 ) from None
             t1 = time.perf_counter() if timed else 0.0
-            st = self._call()
+            st = self._cfn(self._cptr)
             t2 = time.perf_counter() if timed else 0.0
             if st:
                 raise self._driver.error(st, **self._context())

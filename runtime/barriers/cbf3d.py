@@ -129,6 +129,7 @@ class DirectionalProjectionCbf3D(ProjectionBarrier):
                 library=str(self.lib.path),
             )
         self._driver = NativeDriver(self.lib, "dp3d", Dp3dArgs)
+        self._cfn, self._cptr = self._driver.bound_call()  # the per-call path calls ctypes directly
         self.shape_a, self.shape_b = shape_a, shape_b
         self._dist = PairDistance(shape_a, shape_b)
         self._alloc(iters, tol_, htol)
@@ -216,7 +217,7 @@ class DirectionalProjectionCbf3D(ProjectionBarrier):
                 args.warm = self._warm_ptr if self._have_warm else None
                 want_grad = active or self.always_gradients
                 args.grad = self._grad_ptr if want_grad else None  # inactive: α* for monitoring only
-                st = self._driver.call()
+                st = self._cfn(self._cptr)
                 if s != 1.0:
                     v[:] = x[24:27]  # α̇0 below uses the true v_rel
                 if st != 0:

@@ -49,6 +49,11 @@ class NativeDriver(Generic[S]):
         """Run the driver on ``self.args`` (the caller holds the barrier's lock); returns the raw status."""
         return int(self._fn(self._ptr))
 
+    def bound_call(self) -> tuple[Any, int]:
+        """(the typed ctypes function, the struct's address) for per-step callers: ``fn(ptr)`` is
+        :meth:`call` without the method and conversion layers (the restype is ``c_int``)."""
+        return self._fn, self._ptr
+
     def error(self, status: int, **context: Any) -> Exception:
         """The typed error for a nonzero status (:func:`runtime.barriers.abi.driver_error`)."""
         return driver_error(self.name, status, context)

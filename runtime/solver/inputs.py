@@ -20,6 +20,7 @@ Array = NDArray[np.float64]
 #: Smallest κ accepted: the smallest normal double. Below it (subnormal κ) the LSE offset ln(N)/κ of eq. 22
 #: overflows and the solve ends in a non-finite iterate.
 KAPPA_MIN = sys.float_info.min
+_FLOAT64 = np.dtype(np.float64)
 #: Largest κ a barrier accepts. Beyond it the padding ln(N)/κ (< 2e-10) is below what the α* Newton solve
 #: resolves in double precision: measured on 150 random 3D barrier evaluations each, no failure up to
 #: κ = 1e10, then NotConvergedError in 1 at 1e12, 3 at 1e15 and 119 at 1e18.
@@ -57,6 +58,8 @@ def real_array(x: ArrayLike, name: str) -> NDArray[np.generic]:
     Ragged nesting, strings, ``None`` and complex values are rejected here rather than coerced (numpy
     would raise a bare ValueError, or drop an imaginary part with only a warning).
     """
+    if type(x) is np.ndarray and x.dtype is _FLOAT64:  # the per-call case: nothing to convert or check
+        return x
     if isinstance(x, np.ndarray):
         arr = x
     else:

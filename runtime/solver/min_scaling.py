@@ -172,12 +172,15 @@ class MinScalingSolver:
             args, p = self._args, self._p
             args.na = na
             args.nb = nb
-            try:
-                if isinstance(kappa, bool) or not kappa >= KAPPA_MIN:  # True (ctypes: κ = 1), NaN, subnormal
-                    raise TypeError
-                args.kappa = kappa  # the C driver rejects κ ≤ 0 and inf
-            except (TypeError, ValueError):  # ValueError: an array compared with KAPPA_MIN
-                args.kappa = check_kappa(kappa)  # the typed error, or a Real ctypes does not take (Fraction)
+            if type(kappa) is float and kappa >= KAPPA_MIN:  # the per-call case (C rejects inf)
+                args.kappa = kappa
+            else:
+                try:
+                    if isinstance(kappa, bool) or not kappa >= KAPPA_MIN:  # bool, NaN, subnormal
+                        raise TypeError
+                    args.kappa = kappa  # the C driver rejects κ ≤ 0 and inf
+                except (TypeError, ValueError):  # ValueError: an array compared with KAPPA_MIN
+                    args.kappa = check_kappa(kappa)  # the typed error, or a Real ctypes does not take
             args.warm = self._warm_ptr(warm_start)
             if gradients != self._args_grad or dz != self._args_dz:
                 args.grad_a, args.grad_b = (p["_ga"], p["_gb"]) if gradients else (None, None)
