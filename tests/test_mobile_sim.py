@@ -97,6 +97,35 @@ def test_metrics_regression(scenario, with_cbf, without_cbf) -> None:
     assert n["tracking_rms"] < 0.05  # the nominal tracker alone follows the line
 
 
+def _cbf_condition_by_hand(sc, r) -> list[tuple[float, float, float]]:
+    """(realized, predicted, h_k) per imposed (step, obstacle), by a plain loop (issue 9 item 4)."""
+    rows = []
+    for k in range(len(r.status) - 1):
+        for j in range(r.h.shape[1]):
+            h0, h1 = r.h[k, j], r.h[k + 1, j]
+            if r.active[k, j] and math.isfinite(h0) and math.isfinite(h1):
+                realized = (h1 - h0) / sc.dt + sc.qp.gamma * h0
+                rows.append((realized, r.lf[k, j] + float(r.lg[k, j] @ r.u[k]) + sc.qp.gamma * h0, h0))
+    return rows
+
+
+def test_metrics_report_the_realized_cbf_condition(scenario, with_cbf, without_cbf) -> None:
+    c = compute_metrics(scenario, with_cbf)["cbf_condition"]
+    rows = _cbf_condition_by_hand(scenario, with_cbf)
+    assert c["imposed_steps"] == len(rows) > 1000
+    violations = sum(re < -1e-3 * (1 + abs(h)) for re, _, h in rows)
+    assert c["violations"] == c["violations_qp_satisfied"] == violations
+    assert c["model_shortfalls"] == sum(re < pr - 0.05 for re, pr, _ in rows)
+    assert c["min_realized"] == pytest.approx(min(re for re, _, _ in rows), rel=1e-12)
+    assert c["min_predicted"] == pytest.approx(min(pr for _, pr, _ in rows), rel=1e-9, abs=1e-12)
+    assert c["min_predicted"] >= -1e-5  # the QP held eq. 41 at every imposed step (max_cbf_violation)
+    # Measured: the realized condition dips below −1e-3 (1 + |h|) at 25 of 2933 imposed steps, min −0.64 /s.
+    assert -1.0 < c["min_realized"] < 0.0
+    json.dumps(c, allow_nan=False)
+    n = compute_metrics(scenario, without_cbf)["cbf_condition"]
+    assert n["imposed_steps"] == 0 and n["min_realized"] is None
+
+
 def test_cli_writes_outputs(tmp_path, capsys) -> None:
     out = tmp_path / "run"
     assert main(["--out", str(out), "--duration", "0.6", "--gif"]) == 0
@@ -105,7 +134,7 @@ def test_cli_writes_outputs(tmp_path, capsys) -> None:
     m = json.loads((out / "metrics.json").read_text())
     assert m["steps"] == 60 and m["use_cbf"] is True
     for key in ("collided", "collisions", "min_h", "min_distance", "tracking_rms", "qp_failures",
-                "timing_us"):
+                "timing_us", "cbf_condition"):
         assert key in m
     assert "\r" not in capsys.readouterr().out  # no progress bar when stdout is not a terminal
     assert main(["--no-cbf", "--out", str(tmp_path / "nocbf"), "--duration", "0.3"]) == 0

@@ -45,21 +45,6 @@ def _fake(h, active, status, lf, lg, u, contact=None, use_cbf=True):
                            u=np.asarray(u, float), use_cbf=use_cbf, contact=c, t=np.arange(n + 1) * 0.1)
 
 
-def test_cbf_condition_realized_beside_predicted():
-    sc = SimpleNamespace(dt=0.1, qp=SimpleNamespace(gamma=0.5))
-    # h: 1.0 → 0.8 → 0.9 → 0.9; imposed at steps 0 and 1 (step 2 has no h_{k+1} in range: not counted)
-    r = _fake([1.0, 0.8, 0.9, 0.9], [1, 1, 0, 1], ["optimal", "relaxed", "optimal", "optimal"],
-              [0.1, 0.2, 0, 0.3], [[1.0, 0.0], [0.0, 2.0], [0, 0], [0, 0]],
-              [[0.2, 0.0], [0.0, 0.5], [0, 0], [0, 0]])
-    c = R.cbf_condition(sc, r)
-    # realized: (0.8 − 1)/0.1 + 0.5 = −1.5 ; (0.9 − 0.8)/0.1 + 0.4 = 1.4
-    # predicted: 0.1 + 0.2 + 0.5 = 0.8 ;       0.2 + 1.0 + 0.4 = 1.6
-    assert c["imposed_steps"] == 2 and c["violations"] == 1
-    assert c["violations_qp_satisfied"] == 1 and c["violations_qp_failing"] == 0
-    assert c["min_realized"] == pytest.approx(-1.5) and c["min_predicted"] == pytest.approx(0.8)
-    assert c["min_model_gap"] == pytest.approx(-2.3) and c["model_shortfalls"] == 2
-
-
 @pytest.mark.parametrize(("h", "active", "status", "cause"), [
     ([0.5, 0.2, -0.1, -0.3], [1, 1, 1, 1], ["optimal"] * 4, "lost_while_qp_satisfied"),
     ([0.5, 0.2, -0.1, -0.3], [1, 1, 1, 1], ["optimal", "relaxed", "optimal", "optimal"],

@@ -11,6 +11,9 @@ Definitions (units in the key names or below):
 * ``tracking_rms``: RMS of the cross-track error from the reference line over all samples [m].
 * ``qp_failures``: steps where the hard CBF-QP did not deliver (``relaxed`` or ``brake`` status);
   ``max_cbf_violation``: largest (−Γ(h) − L_f h − L_g h u)⁺ of an active row at the applied input [1/s].
+* ``cbf_condition``: realized (h_{k+1} − h_k)/dt + γ h_k beside the QP's L_f h + L_g h u + γ h over the
+  imposed steps of all obstacles (:mod:`sims.cbf_condition`: counts of imposed steps, violations and model
+  shortfalls, minima [1/s]).
 * ``timing_us``: percentiles of the per-step controller time [µs]: barrier evaluations, QP logic (OSQP
   included), and their total; plant, pymunk and logging excluded.
 """
@@ -22,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from runtime.control import STATUS_BRAKE, STATUS_RELAXED
+from sims.cbf_condition import cbf_condition
 from sims.mobile.scenario import Scenario
 from sims.mobile.simulate import SimResult
 from sims.run_metrics import H_TOL, activations, percentiles_us
@@ -67,6 +71,8 @@ def compute_metrics(sc: Scenario, r: SimResult, scenario_path: str = "") -> dict
         "final_cross_track_error": float(e[-1]),
         "qp_failures": int(fails),
         "max_cbf_violation": float(r.violation.max(initial=0.0)),  # of eq. 41 at the applied u [1/s]
+        "cbf_condition": cbf_condition(r.h, r.active, r.lf, r.lg, r.u, r.status, dt=sc.dt,
+                                       gamma=sc.qp.gamma, use_cbf=r.use_cbf),
         "statuses": statuses,
         "osqp_iterations": {"total": int(r.iterations.sum()), "max": int(r.iterations.max(initial=0))},
         "timing_us": {"barrier": percentiles_us(r.barrier_time), "qp": percentiles_us(r.qp_time),

@@ -1,13 +1,8 @@
 """Per-run record of the suite: what :func:`sims.mobile.metrics.compute_metrics` reports, plus the realized
 versus predicted CBF condition, conservatism and a heuristic cause of the first contact.
 
-CBF condition (issue 9 item 4), at every imposed step k (constraint j active, h_k and h_{k+1} finite):
-
-    realized_k  = (h_{k+1} − h_k)/dt + γ h_k           [1/s], from the simulated motion
-    predicted_k = L_f h_k + L_g h_k u_k + γ h_k          [1/s], the QP's linear model (eqs. 40–41)
-
-A violation is realized_k < −1e-3 (1 + |h_k|). Violations are split by the QP status of step k
-(``satisfied``: reference_feasible / optimal / feasible_inexact; ``failing``: relaxed / brake).
+The CBF condition (issue 9 item 4: realized ḣ + γh beside the QP's prediction at every imposed step) is
+:func:`sims.cbf_condition.cbf_condition`, as in ``metrics.json`` (``compute_metrics`` reports it).
 
 Cause of the earliest contact (heuristic, per obstacle j, on the steps before its first contact c): let
 k* be the last step before c with h ≥ −H_TOL (h falls below zero for good after it).
@@ -40,36 +35,7 @@ from sims.suite.scenes import Scene
 
 STOP_SPEED = 0.05  # |v| below this counts as stopped [m/s]
 RELEASE_WINDOW = 1.0  # a release this long before h is lost counts as its cause [s]
-MODEL_GAP = 0.05  # realized − predicted below −this counts as a model shortfall [1/s]
 _FAILING = (STATUS_RELAXED, STATUS_BRAKE)
-
-
-def cbf_condition(sc: Scenario, r: SimResult) -> dict[str, Any]:
-    """Realized versus predicted CBF condition over the imposed steps (module docstring)."""
-    n, dt, gamma = len(r.status), sc.dt, sc.qp.gamma
-    if n < 2 or not r.use_cbf:
-        return {"imposed_steps": 0, "violations": 0, "violations_qp_satisfied": 0,
-                "violations_qp_failing": 0, "min_realized": None, "min_predicted": None,
-                "model_shortfalls": 0, "min_model_gap": None}
-    h0, h1 = r.h[:-1], r.h[1:]
-    imposed = r.active[:-1] & np.isfinite(h0) & np.isfinite(h1)
-    with np.errstate(invalid="ignore"):  # h = +inf below the speed floor: such steps are not imposed
-        realized = (h1 - h0) / dt + gamma * h0
-        predicted = r.lf[:-1] + np.einsum("ikm,im->ik", r.lg[:-1], r.u[:-1]) + gamma * h0
-    viol = imposed & (realized < -1e-3 * (1.0 + np.abs(h0)))
-    failing = np.array([s in _FAILING for s in r.status[:-1]])[:, None]
-    gap = realized - predicted
-    any_imposed = bool(imposed.any())
-    return {
-        "imposed_steps": int(imposed.sum()),
-        "violations": int(viol.sum()),
-        "violations_qp_satisfied": int((viol & ~failing).sum()),
-        "violations_qp_failing": int((viol & failing).sum()),
-        "min_realized": float(realized[imposed].min()) if any_imposed else None,
-        "min_predicted": float(predicted[imposed].min()) if any_imposed else None,
-        "model_shortfalls": int((imposed & (gap < -MODEL_GAP)).sum()),
-        "min_model_gap": float(gap[imposed].min()) if any_imposed else None,
-    }
 
 
 def contact_cause(r: SimResult, j: int) -> str | None:
@@ -141,6 +107,6 @@ def run_record(scene: Scene, variant: str, sc: Scenario, r: SimResult, nominal: 
         "statuses": statuses, "relaxed_steps": statuses.get(STATUS_RELAXED, 0),
         "brake_steps": statuses.get(STATUS_BRAKE, 0),
         "tracking_rms": m["tracking_rms"], **conservatism(sc, r, nominal),
-        "cbf_condition": cbf_condition(sc, r), "max_cbf_violation": m["max_cbf_violation"],
+        "cbf_condition": m["cbf_condition"], "max_cbf_violation": m["max_cbf_violation"],
         "wall_time_s": m["wall_time_s"], "obstacles": obstacles, "error": None,
     }
