@@ -14,14 +14,19 @@ def main(argv: list[str] | None = None) -> int:
     if not runs:
         print(f"no metrics.json under {out}")
         return 1
-    print(f"\n{'run':<28} {'collided':<9} {'collisions':>10} {'min d_min [m]':>14}  figures")
+    print(f"\n{'run':<28} {'collided':<9} {'any body':<9} {'collisions':>10} {'min d_min [m]':>14} "
+          f"{'any body [m]':>13}  figures")
     for m in runs:
         data = json.loads(m.read_text())
         dmin = data.get("min_distance", {})
         dmin_v = min(dmin.values()) if isinstance(dmin, dict) and dmin else float("nan")
+        any_body = data.get("collided_any_body", "n/a")
+        any_d = data.get("min_distance_any_body", float("nan"))
         figs = ", ".join(str(p) for p in sorted(m.parent.glob("*.png")))
-        print(f"{str(m.parent.relative_to(out)):<28} {str(data.get('collided')):<9} "
-              f"{data.get('collisions', 0):>10} {dmin_v:>14.3f}  {figs}")
+        print(f"{str(m.parent.relative_to(out)):<28} {str(data.get('collided')):<9} {str(any_body):<9} "
+              f"{data.get('collisions', 0):>10} {dmin_v:>14.3f} {any_d:>13.3f}  {figs}")
+    print("any body: Simulation 2's body referee (every URDF collision body and the block against the cube; "
+          "'collided' is the block alone); n/a where the robot is one body (Simulation 1).")
     return 0
 
 

@@ -13,16 +13,20 @@ import pytest
 from runtime.barriers.barrier import Alpha0Schedule
 from runtime.barriers.cbf3d import DirectionalProjectionCbf3D
 from runtime.barriers.trigger import distance_rate, extended_trigger
+from runtime.errors import InvalidParameterError
 from runtime.geometry.polytope import ConvexPolytope
 from runtime.geometry.rotation import exp_so3
 from runtime.robots.franka import FrankaModel
+from sims.cbf_condition import cbf_condition
 from sims.franka.__main__ import main
 from sims.franka.metrics import compute_metrics, recovery_mask
+from sims.franka.referee import BLOCK, BodyDistances, BodyReferee
 from sims.franka.reference import joint_reference
 from sims.franka.scenario import load_scenario
-from sims.franka.simulate import simulate
+from sims.franka.simulate import SimResult, simulate
 from sims.franka.world import PandaPlant, Referee
 from sims.run_metrics import H_TOL, activations
+from sims.summary import main as summary_main
 
 # Regression values of the shipped scenario (sims/franka/scenario.json). The closed loop is sensitive to
 # round-off once the block slides along the cube (hull switches of the projections): perturbing q0 by 1e-6 rad
@@ -221,4 +225,142 @@ def test_cli_writes_figures_and_metrics(tmp_path, capsys) -> None:
         assert key in m
     assert m["steps"] == 300 and m["use_cbf"] is True
     assert set(m["timing_us"]) == {"barrier", "qp", "model", "total"}
-    assert "collided=False" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "collided=False" in out and "collided_any_body=False (in contact: none)" in out
+    assert m["collided_any_body"] is False and m["bodies_in_contact"] == []
+    assert summary_main([str(tmp_path)]) == 0
+    row = next(line for line in capsys.readouterr().out.splitlines() if line.startswith("."))
+    assert row.split()[1:3] == ["False", "False"]  # collided (block), any body
+
+
+# --- body referee (issue 15 item 2) -----------------------------------------------------------------------
+URDF_BODIES = {f"panda_link{i}" for i in range(8)} | {"panda_hand", "panda_leftfinger", "panda_rightfinger"}
+ARM_LINKS = [f"panda_link{i}" for i in range(8)]
+
+
+@pytest.fixture(scope="module")
+def body_referee(scenario):
+    return BodyReferee(scenario.block.size, scenario.obstacle.size)
+
+
+def test_body_referee_geometry(scenario, body_referee) -> None:
+    assert set(body_referee.bodies) == URDF_BODIES | {BLOCK}
+    # The hulls stand for the meshes: every mesh is convex up to round-off (volume excess of its hull).
+    assert len(body_referee.hull_excess) == 9
+    assert all(0.0 <= e < 1e-3 for e in body_referee.hull_excess.values())
+    pos, rot = PandaPlant(scenario.q0).ee_pose()
+    # Cube 0.2 m along the block's x axis: block gap 0.2 − 0.08 − 0.06 (boxes, exact).
+    d = body_referee.distances(scenario.q0, pos + 0.2 * rot[:, 0], rot)
+    assert d[body_referee.bodies.index(BLOCK)] == pytest.approx(0.06, abs=1e-6)
+    far = body_referee.distances(scenario.q0, np.array([5.0, 5.0, 5.0]), np.eye(3))
+    assert np.all(far > 4.0)
+    # Cube centred on the hand's origin: the hand is inside it, the base far away.
+    inside = body_referee.distances(scenario.q0, pos - 0.1034 * rot[:, 2], np.eye(3))
+    assert inside[body_referee.bodies.index("panda_hand")] < -0.01
+    assert inside[body_referee.bodies.index("panda_link0")] > 0.1
+    for bad in ({"q": np.zeros(6)}, {"obstacle_pos": [0.0, np.nan, 0.0]}, {"obstacle_rot": np.eye(2)}):
+        args = {"q": scenario.q0, "obstacle_pos": np.zeros(3), "obstacle_rot": np.eye(3), **bad}
+        with pytest.raises(InvalidParameterError, match=next(iter(bad))):
+            body_referee.distances(**args)
+    with pytest.raises(InvalidParameterError, match="block_size"):
+        BodyReferee([0.1, -0.1, 0.1], scenario.obstacle.size)
+
+
+def test_body_referee_every_body_along_both_runs(with_cbf, without_cbf) -> None:
+    for r in (with_cbf, without_cbf):
+        assert set(r.bodies.bodies) == URDF_BODIES | {BLOCK}
+        assert r.bodies.distance.shape == (r.t.size, len(r.bodies.bodies))  # every sample, 1 kHz
+        assert np.all(np.isfinite(r.bodies.distance))
+        # The block column agrees with the block referee of sims.franka.world (another code path).
+        np.testing.assert_allclose(r.bodies.of(BLOCK), r.distance, atol=1e-4)
+
+
+def test_body_referee_finds_the_hand_inside_the_cube_under_the_cbf(scenario, with_cbf) -> None:
+    """Measured fact (issue 15): the block stays clear but the hand's collision mesh enters the cube.
+
+    A fix of the controller for every body must update this test knowingly."""
+    m = compute_metrics(scenario, with_cbf)
+    assert m["collided"] is False and m["collided_any_body"] is True
+    assert "panda_hand" in m["bodies_in_contact"] and BLOCK not in m["bodies_in_contact"]
+    hand = m["bodies"]["panda_hand"]
+    # Measured: 4.26 cm deep at 1.346 s, in contact 613 samples from 1.109 to 1.721 s.
+    assert hand["max_penetration"] == pytest.approx(0.0426, abs=5e-3)
+    assert hand["first_contact_time"] == pytest.approx(1.109, abs=T_TOL)
+    assert hand["last_contact_time"] == pytest.approx(1.721, abs=T_TOL)
+    assert hand["contact_steps"] == pytest.approx(613, abs=50)
+    assert m["closest_body"] == "panda_hand" and m["min_distance_any_body"] == -hand["max_penetration"]
+    assert m["bodies"][BLOCK]["min_distance"] == pytest.approx(EXPECTED_CBF["min_distance"], abs=DIST_TOL)
+    for link in ARM_LINKS:  # measured ≥ 4.5 cm (link 7)
+        assert m["bodies"][link]["min_distance"] > 0.03
+    json.dumps(m, allow_nan=False)
+
+
+def test_body_referee_without_the_cbf(scenario, without_cbf) -> None:
+    m = compute_metrics(scenario, without_cbf)
+    assert m["collided"] is True and m["collided_any_body"] is True
+    # Measured: block 8.3 cm deep, left finger 6.3, right finger 2.5, hand 1.6; links 0–7 ≥ 5 cm clear.
+    assert set(m["bodies_in_contact"]) == {BLOCK, "panda_hand", "panda_leftfinger", "panda_rightfinger"}
+    assert m["closest_body"] == BLOCK and m["min_distance_any_body"] == pytest.approx(
+        EXPECTED_NOCBF["min_distance"], abs=DIST_TOL)
+    for link in ARM_LINKS:
+        assert m["bodies"][link]["min_distance"] > 0.03
+
+
+# --- realized CBF condition (issue 9 item 4) --------------------------------------------------------------
+def test_metrics_report_the_realized_cbf_condition(scenario, with_cbf, without_cbf) -> None:
+    c = compute_metrics(scenario, with_cbf)["cbf_condition"]
+    h, act = with_cbf.h, with_cbf.active
+    finite = np.isfinite(h[:-1]) & np.isfinite(h[1:])
+    assert c["imposed_steps"] == int((act[:-1] & finite).sum()) > 1500
+    assert 0 <= c["violations"] == c["violations_qp_satisfied"] <= c["imposed_steps"]
+    # The QP holds its model, tightened by h_margin: L_f h + L_g h F* + γh ≥ γ ε (OSQP tolerance aside).
+    gamma_eps = scenario.qp.gamma * scenario.cbf.h_margin
+    assert c["min_predicted"] >= gamma_eps - 1e-2
+    # Measured (issue 9): the realized motion does not deliver it everywhere, worst at the hull switch of
+    # t = 0.834 s (α* drops by 0.094 in one step, realized −94 /s); 237 of 2322 imposed steps violate.
+    assert c["min_realized"] < -10.0 and c["violations"] > 50
+    assert c["model_shortfalls"] >= c["violations"] // 2
+    assert c["min_model_gap"] <= c["min_realized"] - gamma_eps + 1e-2  # predicted ≥ γ ε there too
+    n = compute_metrics(scenario, without_cbf)["cbf_condition"]
+    assert n["imposed_steps"] == 0 and n["min_realized"] is None  # the barrier is logged, not imposed
+
+
+def _synthetic_run(scenario) -> SimResult:
+    """Four steps by hand: h 1.0 → 0.8 → 0.9 → 0.9, imposed at steps 0, 1, 3; the hand touches at t = 0.2."""
+    n, z = 4, np.zeros
+    t = np.array([0.0, 0.1, 0.2, 0.3, 0.4])
+    bodies = BodyDistances(("panda_hand", BLOCK), np.array([[0.3, 0.2], [0.1, 0.2], [-0.01, 0.2],
+                                                            [-0.02, 0.1], [0.05, 0.1]]))
+    lg = z((n, 6))
+    lg[0, 0], lg[1, 3] = 1.0, 2.0
+    wrench = z((n, 6))
+    wrench[0, 0], wrench[1, 3] = 0.2, 0.5
+    return SimResult(
+        use_cbf=True, t=t, q=z((n + 1, 7)), dq=z((n + 1, 7)), block_pos=z((n + 1, 3)),
+        block_rot=np.tile(np.eye(3), (n + 1, 1, 1)), x_ref=z((n + 1, 3)), distance=bodies.of(BLOCK),
+        bodies=bodies, h=np.array([1.0, 0.8, 0.9, 0.9]), alpha=z(n), alpha0=z(n), d_min=z(n),
+        active=np.array([True, True, False, True]), latched=z(n, bool), fading=z(n, bool), tau=z((n, 7)),
+        tau_nominal=z((n, 7)), saturated=z(n, bool), wrench=wrench, wrench_ref=wrench.copy(),
+        status=["optimal"] * n, lf=np.array([0.1, 0.2, 0.0, 0.3]), lg=lg, iterations=z(n, int),
+        violation=z(n), slack=z(n), model_time=z(n), barrier_time=z(n), qp_time=z(n), total_time=z(n),
+        effort_limit=np.ones(7), controller_stats={}, wall_time=0.0, referee_time=0.0)
+
+
+def test_metrics_by_hand_on_a_synthetic_run(scenario) -> None:
+    sc = replace(scenario, dt=0.1, qp=replace(scenario.qp, gamma=0.5))
+    r = _synthetic_run(sc)
+    m = compute_metrics(sc, r)
+    c = m["cbf_condition"]
+    # realized: (0.8 − 1)/0.1 + 0.5 = −1.5 ; (0.9 − 0.8)/0.1 + 0.4 = 1.4 (step 3 has no h_4)
+    # predicted: 0.1 + 1·0.2 + 0.5 = 0.8 ;   0.2 + 2·0.5 + 0.4 = 1.6
+    assert c["imposed_steps"] == 2 and c["violations"] == 1 and c["model_shortfalls"] == 2
+    assert c["min_realized"] == pytest.approx(-1.5) and c["min_predicted"] == pytest.approx(0.8)
+    assert c["min_model_gap"] == pytest.approx(-2.3)
+    assert c == cbf_condition(r.h, r.active, r.lf, r.lg, r.wrench, r.status, dt=0.1, gamma=0.5)
+    hand = m["bodies"]["panda_hand"]
+    assert (hand["min_distance"], hand["t_min_distance"], hand["contact_steps"]) == (-0.02, 0.3, 2)
+    assert (hand["first_contact_time"], hand["last_contact_time"]) == (0.2, 0.3)
+    assert hand["max_penetration"] == 0.02 and m["bodies"][BLOCK]["contact_steps"] == 0
+    assert m["bodies_in_contact"] == ["panda_hand"] and m["collided_any_body"] is True
+    assert m["collided"] is False and m["closest_body"] == "panda_hand"
+    assert m["min_distance_any_body"] == -0.02

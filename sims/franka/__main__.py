@@ -3,6 +3,8 @@
 Runs Simulation 2 (paper section VI-B) and writes into DIR (default ``out/franka/cbf`` or
 ``out/franka/nocbf``): ``fig5_scene.png`` (arm, block and cube at t = 0 and 1.2 s, top view of the block
 path and of the reference arc), ``fig6_barrier.png`` (h and d_min over time) and ``metrics.json``.
+The summary line gives the block's verdict (``collided``) and the body referee's (``collided_any_body``:
+every URDF collision body, hand and fingers included, and the block).
 Exit status 0 on a completed run, whatever the outcome; the outcome is in ``metrics.json``.
 """
 
@@ -44,8 +46,11 @@ def main(argv: list[str] | None = None) -> int:
                figure_barrier(sc, res, out / "fig6_barrier.png")]
     t = metrics["timing_us"]["total"]
     min_h = metrics["min_h"]["cube"]
-    print(f"{'CBF' if use_cbf else 'no CBF'}: collided={metrics['collided']} "
-          f"min_distance={metrics['min_distance']['cube']:.4f} m "
+    touching = ",".join(metrics["bodies_in_contact"]) or "none"
+    print(f"{'CBF' if use_cbf else 'no CBF'}: collided={metrics['collided']} (block) "
+          f"collided_any_body={metrics['collided_any_body']} (in contact: {touching}) "
+          f"min_distance={metrics['min_distance']['cube']:.4f} m (block) "
+          f"{metrics['min_distance_any_body']:.4f} m ({metrics['closest_body']}) "
           f"min_h={'n/a' if min_h is None else f'{min_h:.4f}'} tracking_rms={metrics['tracking_rms']:.4f} m "
           f"qp_failures={metrics['qp_failures']} step p50={t.get('p50', 0):.0f} us "
           f"wall={metrics['wall_time_s']:.2f} s")

@@ -8,17 +8,27 @@ Per-obstacle values are keyed by the obstacle's name (``cube``), as in Simulatio
   kinematics) is ≤ 0 at some sample; ``collisions`` counts contact episodes, ``contact_steps``,
   ``first_contact_time`` [s] and ``max_penetration`` [m] detail them. ``min_distance``: min of that
   distance over all samples [m].
+* ``bodies``: the body referee (:mod:`sims.franka.referee`: coal signed distance from every URDF collision
+  body, hand and fingers included, and from the block to the cube, at every sample), per body:
+  ``min_distance`` [m] and its time ``t_min_distance`` [s], ``contact_steps`` (samples with distance ≤ 0),
+  ``first_contact_time`` / ``last_contact_time`` [s] (None without contact), ``max_penetration`` [m].
+  ``bodies_in_contact`` lists the bodies with contact; ``collided_any_body`` is true if that list is not
+  empty; ``min_distance_any_body`` [m] and ``closest_body`` name the closest approach of any body.
+  ``collided`` above stays the block's judgement alone (its regressions predate the body referee).
 * ``min_h``: min of h = α* − α0 (eq. 36) over the steps where the constraint is imposed (``active``);
   ``null`` if never. Not redefined: activations that begin with h < 0 are listed in ``negative_activations``
   with the time until h ≥ 0 again; ``min_h_after_recovery`` is the min over active steps excluding those
   recoveries (from activation until h first reaches −H_TOL).
+* ``cbf_condition``: realized (h_{k+1} − h_k)/dt + γ h_k beside the QP's L_f h + L_g h F* + γ h over the
+  imposed steps (:mod:`sims.cbf_condition`); h is the barrier itself, without the ``h_margin`` tightening
+  ε the QP row uses, so the QP's own guarantee reads predicted ≥ γ ε.
 * ``tracking_rms``: RMS distance of the block centre from the arc reference x_d(t) over all samples [m]
   (``max_tracking_error``, ``final_tracking_error`` likewise).
 * ``qp_failures``: steps where the hard CBF-QP did not deliver (``relaxed`` or ``brake`` status).
 * ``timing_us``: percentiles of the per-step controller time [µs]: ``barrier`` (DP-CBF evaluation, incl.
   the analytic gradient also where only the latch of ``runtime.barriers.trigger`` imposes the constraint),
   ``qp`` (QP logic incl. OSQP), ``model`` (generated Franka terms), ``total`` (whole controller step);
-  plant, referee and logging excluded.
+  plant, referees and logging excluded; ``referee_time_s``: the body referee's time over the run [s].
 * ``max_torque_ratio``: max over steps of the commanded |τ*_i| / effort limit_i (URDF); ``saturated_steps``:
   steps where the plant clipped τ* to the limits (there the CBF row did not hold exactly).
 """
@@ -30,6 +40,8 @@ from typing import Any
 import numpy as np
 
 from runtime.control import STATUS_BRAKE, STATUS_RELAXED
+from sims.cbf_condition import cbf_condition
+from sims.franka.referee import BodyDistances
 from sims.franka.scenario import Scenario
 from sims.franka.simulate import SimResult
 from sims.run_metrics import H_TOL, activations, percentiles_us
@@ -49,6 +61,25 @@ def recovery_mask(h: np.ndarray, active: np.ndarray) -> np.ndarray:
     return mask
 
 
+def body_metrics(t: np.ndarray, bodies: BodyDistances) -> dict[str, Any]:
+    """Per-body minimum distance and contact of the body referee (module docstring), JSON-ready."""
+    per: dict[str, Any] = {}
+    for name in bodies.bodies:
+        d = bodies.of(name)
+        hit = np.flatnonzero(d <= 0.0)
+        per[name] = {
+            "min_distance": float(d.min()), "t_min_distance": float(t[int(d.argmin())]),
+            "contact_steps": int(hit.size),
+            "first_contact_time": float(t[hit[0]]) if hit.size else None,
+            "last_contact_time": float(t[hit[-1]]) if hit.size else None,
+            "max_penetration": float(max(0.0, -d.min())),
+        }
+    closest = min(per, key=lambda b: per[b]["min_distance"])
+    touching = [b for b in bodies.bodies if per[b]["contact_steps"] > 0]
+    return {"bodies": per, "bodies_in_contact": touching, "collided_any_body": bool(touching),
+            "min_distance_any_body": per[closest]["min_distance"], "closest_body": closest}
+
+
 def compute_metrics(sc: Scenario, r: SimResult, scenario_path: str = "") -> dict[str, Any]:
     """All metrics of a run (module docstring) as a JSON-ready dict."""
     n = len(r.status)
@@ -59,6 +90,7 @@ def compute_metrics(sc: Scenario, r: SimResult, scenario_path: str = "") -> dict
     statuses = {s: r.status.count(s) for s in sorted(set(r.status))}
     fails = statuses.get(STATUS_RELAXED, 0) + statuses.get(STATUS_BRAKE, 0)
     ratio = np.abs(r.tau) / r.effort_limit
+    body = body_metrics(r.t, r.bodies)
     return {
         "scenario": scenario_path,
         "use_cbf": r.use_cbf,
@@ -66,12 +98,17 @@ def compute_metrics(sc: Scenario, r: SimResult, scenario_path: str = "") -> dict
         "duration": sc.duration,
         "steps": n,
         "collided": bool(contact.any()),
+        "collided_any_body": body["collided_any_body"],
         "collisions": int(np.count_nonzero(contact & ~np.r_[False, contact[:-1]])),
         "contact_steps": int(contact.sum()),
         "first_contact_time": float(r.t[int(np.argmax(contact))]) if contact.any() else None,
         "max_penetration": float(max(0.0, -r.distance.min())),
         "min_distance": {OBSTACLE: float(r.distance.min())},
         "t_min_distance": float(r.t[int(r.distance.argmin())]),
+        "bodies_in_contact": body["bodies_in_contact"],
+        "min_distance_any_body": body["min_distance_any_body"],
+        "closest_body": body["closest_body"],
+        "bodies": body["bodies"],
         "min_h": {OBSTACLE: float(r.h[act].min()) if act.any() else None},
         "min_h_after_recovery": float(r.h[act & ~rec].min()) if (act & ~rec).any() else None,
         "active_steps": int(act.sum()),
@@ -86,11 +123,14 @@ def compute_metrics(sc: Scenario, r: SimResult, scenario_path: str = "") -> dict
         "qp_failures": int(fails),
         "statuses": statuses,
         "max_violation": float(r.violation.max(initial=0.0)),
+        "cbf_condition": cbf_condition(r.h, r.active, r.lf, r.lg, r.wrench, r.status, dt=sc.dt,
+                                       gamma=sc.qp.gamma, use_cbf=r.use_cbf),
         "osqp_iterations": {"total": int(r.iterations.sum()), "max": int(r.iterations.max(initial=0))},
         "max_torque_ratio": float(ratio.max()),
         "saturated_steps": int(r.saturated.sum()),
         "max_wrench_correction": float(np.abs(r.wrench - r.wrench_ref).max()),
         "timing_us": {"barrier": percentiles_us(r.barrier_time), "qp": percentiles_us(r.qp_time),
                       "model": percentiles_us(r.model_time), "total": percentiles_us(r.total_time)},
+        "referee_time_s": r.referee_time,
         "wall_time_s": r.wall_time,
     }

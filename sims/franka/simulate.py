@@ -2,7 +2,9 @@
 
 Per step k (t_k = k·dt): the controller reads the plant's (q, q̇) and the reference sample k and returns τ*;
 the plant advances one step with τ* held (RK4, :mod:`sims.franka.world`); the referee measures the coal
-distance between the block and the cube at t_{k+1}, from Pinocchio's forward kinematics.
+distance between the block and the cube at t_{k+1}, from Pinocchio's forward kinematics. After the run the
+body referee (:mod:`sims.franka.referee`) measures every URDF collision body and the block against the cube
+at every sample (1 kHz; ≈ 30 µs per sample).
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ import numpy as np
 from runtime.barriers.barrier import Array
 from runtime.robots.franka import FrankaModel
 from sims.franka.controller import Controller
+from sims.franka.referee import BodyDistances, BodyReferee
 from sims.franka.reference import JointReference, joint_reference
 from sims.franka.scenario import Scenario
 from sims.franka.world import PandaPlant, Referee
@@ -34,6 +37,8 @@ class SimResult:
     block_pos : (n + 1, 3), block_rot : (n + 1, 3, 3) block pose in W from Pinocchio [m]
     x_ref : (n + 1, 3) arc reference x_d [m]
     distance : (n + 1,) coal signed distance block–cube [m] (the referee)
+    bodies : every collision body's and the block's signed distance to the cube at each sample [m]
+        (:class:`sims.franka.referee.BodyDistances`)
     h, alpha, alpha0, d_min : (n,) barrier values at t_k (eqs. 36, 32, 37; d_min from the CBF's GJK)
     active : (n,) constraint imposed (trigger of eq. 36, or the latch of :mod:`runtime.barriers.trigger`)
     latched : (n,) imposed by the latch only
@@ -42,9 +47,12 @@ class SimResult:
     saturated : (n,) the plant saturated τ* at the effort limits
     wrench, wrench_ref : (n, 6) F* and F = J̄ᵀτ [N, N m]
     status : (n,) QP status per step (``nominal`` without the CBF)
+    lf, lg : (n,), (n, 6) the QP's L_f h [1/s] and L_g h [1/s per N, N m] of its row (eqs. 40, 44; α̇0
+        included; 0 without the CBF); L_f h + L_g h·F* + γh is the condition it predicts for the step
     iterations, violation, slack : (n,) OSQP iterations, largest CBF-row violation [1/s], row slack [1/s]
     model_time, barrier_time, qp_time, total_time : (n,) controller time per step [s]
-    wall_time : whole run [s]
+    wall_time : whole run [s], body referee included
+    referee_time : the body referee's share of it [s]
     """
 
     use_cbf: bool
@@ -55,6 +63,7 @@ class SimResult:
     block_rot: Array
     x_ref: Array
     distance: Array
+    bodies: BodyDistances
     h: Array
     alpha: Array
     alpha0: Array
@@ -68,6 +77,8 @@ class SimResult:
     wrench: Array
     wrench_ref: Array
     status: list[str]
+    lf: Array
+    lg: Array
     iterations: Array
     violation: Array
     slack: Array
@@ -78,6 +89,7 @@ class SimResult:
     effort_limit: Array
     controller_stats: dict[str, int]
     wall_time: float
+    referee_time: float
 
 
 def simulate(sc: Scenario, *, use_cbf: bool = True, model: FrankaModel | None = None,
@@ -98,6 +110,7 @@ def simulate(sc: Scenario, *, use_cbf: bool = True, model: FrankaModel | None = 
     active = np.zeros(n, dtype=bool)
     latched, fading, saturated = (np.zeros(n, dtype=bool) for _ in range(3))
     iters = np.zeros(n, dtype=int)
+    lf, lg = np.zeros(n), np.zeros((n, 6))
     q, dq = np.empty((n + 1, 7)), np.empty((n + 1, 7))
     pos, rot = np.empty((n + 1, 3)), np.empty((n + 1, 3, 3))
     dist = np.empty(n + 1)
@@ -120,6 +133,7 @@ def simulate(sc: Scenario, *, use_cbf: bool = True, model: FrankaModel | None = 
             status.append(st.record.status)
             iters[k] = st.record.iterations
             log["violation"][k], log["slack"][k] = st.record.max_violation, float(st.record.slack[0])
+            lf[k], lg[k] = st.record.lf[0], st.record.lg[0]
         else:
             status.append(STATUS_NOMINAL)
         for key in ("model_time", "barrier_time", "qp_time", "total_time"):
@@ -130,13 +144,17 @@ def simulate(sc: Scenario, *, use_cbf: bool = True, model: FrankaModel | None = 
         if progress is not None:
             progress(k + 1, n)
 
+    t_ref = time.perf_counter()
+    bodies = BodyReferee(sc.block.size, sc.obstacle.size).trajectory(q, p_obs, r_obs)
+    referee_time = time.perf_counter() - t_ref
     return SimResult(
         use_cbf=use_cbf, t=ref.t, q=q, dq=dq, block_pos=pos, block_rot=rot, x_ref=ref.x, distance=dist,
+        bodies=bodies,
         h=log["h"], alpha=log["alpha"], alpha0=log["alpha0"], d_min=log["d_min"], active=active,
         latched=latched, fading=fading, tau=tau, tau_nominal=tau_nom, saturated=saturated, wrench=wr,
-        wrench_ref=wr_ref, status=status, iterations=iters,
+        wrench_ref=wr_ref, status=status, lf=lf, lg=lg, iterations=iters,
         violation=log["violation"], slack=log["slack"], model_time=log["model_time"],
         barrier_time=log["barrier_time"], qp_time=log["qp_time"], total_time=log["total_time"],
         effort_limit=plant.effort_limit, controller_stats=ctrl.qp.stats if use_cbf else {},
-        wall_time=time.perf_counter() - wall0,
+        wall_time=time.perf_counter() - wall0, referee_time=referee_time,
     )
