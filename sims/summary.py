@@ -21,10 +21,11 @@ def main(argv: list[str] | None = None) -> int:
         dmin = data.get("min_distance", {})
         dmin_v = min(dmin.values()) if isinstance(dmin, dict) and dmin else float("nan")
         any_body = data.get("collided_any_body", "n/a")
-        any_d = data.get("min_distance_any_body", float("nan"))
+        any_d = data.get("min_distance_any_body")
+        any_txt = f"{any_d:>13.3f}" if isinstance(any_d, (int, float)) else f"{'n/a':>13}"
         figs = ", ".join(str(p) for p in sorted(m.parent.glob("*.png")))
         print(f"{str(m.parent.relative_to(out)):<28} {str(data.get('collided')):<9} {str(any_body):<9} "
-              f"{data.get('collisions', 0):>10} {dmin_v:>14.3f} {any_d:>13.3f}  {figs}")
+              f"{data.get('collisions', 0):>10} {dmin_v:>14.3f} {any_txt}  {figs}")
     print("any body: Simulation 2's body referee (every URDF collision body and the block against the cube; "
           "'collided' is the block alone); n/a where the robot is one body (Simulation 1).")
     return 0
