@@ -192,3 +192,15 @@ def test_builder_needs_only_the_core(tmp_path: Path, lib, capsys: pytest.Capture
     assert main(["--generated", str(gen), "--out", str(out)]) == 0
     printed = capsys.readouterr().out
     assert "libdpcbf.so is up to date" in printed and "franka" not in printed
+
+
+def test_generation_reads_no_generated_code(tmp_path: Path) -> None:
+    """Regenerating must work when generated/ is missing or damaged: nothing codegen imports (it uses
+    ``runtime.robots.urdf``) may read the manifest or load a library."""
+    env = {**os.environ, "DPCBF_GENERATED_DIR": str(tmp_path / "absent"),
+           "DPCBF_BUILD_DIR": str(tmp_path / "build")}
+    out = tmp_path / "out"
+    proc = subprocess.run([sys.executable, "-m", "codegen", "--out", str(out)], env=env, capture_output=True,
+                          text=True, cwd=Path(__file__).resolve().parent.parent)
+    assert proc.returncode == 0, proc.stderr
+    assert (out / "manifest.json").is_file() and (out / "franka" / "manifest.json").is_file()
