@@ -180,7 +180,7 @@ def lie_derivatives_flat(
     a, b = ev.grad_a, ev.grad_b
     ga = a.position.tolist() + a.orientation.tolist() + a.velocity.tolist()  # flat_gradient, inlined
     gb = b.position.tolist() + b.orientation.tolist() + b.velocity.tolist()
-    return _dot(ga, drift_a) + _dot(gb, drift_b) - ev.alpha0_dot, [_dot(ga, col) for col in input_a]
+    return dot(ga, drift_a) + dot(gb, drift_b) - ev.alpha0_dot, [dot(ga, col) for col in input_a]
 
 
 def _as_list(x: Any) -> list[Any]:
@@ -190,11 +190,14 @@ def _as_list(x: Any) -> list[Any]:
     return out
 
 
-def _dot(a: Sequence[float], b: Sequence[float]) -> float:
-    """a · b left to right (b must be a plain-float sequence of the same length)."""
+def dot(a: Sequence[float], b: Sequence[float]) -> float:
+    """a · b of two plain-float sequences of equal length, left to right: the per-step helper of the Lie
+    derivatives here and of the CBF-QP rows (:mod:`runtime.control.problem`)."""
     n = len(a)
     if len(b) != n:
-        raise ValueError(f"cannot contract lengths {n} and {len(b)}")
+        raise InvalidParameterError(f"cannot contract lengths {n} and {len(b)}")
+    if n == 2:  # m = 2 (the unicycle's inputs): the same sum, unrolled
+        return a[0] * b[0] + a[1] * b[1]
     if n == 5:  # a 2D body state (p, θ, v): the same sum, unrolled
         return a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3] + a[4] * b[4]
     s = 0.0

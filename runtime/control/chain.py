@@ -35,9 +35,9 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
-from runtime.barriers.barrier import Array
+from runtime.barriers.barrier import Array, dot
 from runtime.control.osqp_backend import CONVERGED, OSQP_INFTY, USABLE, OsqpBackend, OsqpResult
-from runtime.control.problem import CbfProblem, dot, max_violation, row_violation, slack, violation
+from runtime.control.problem import CbfProblem, max_violation, row_violation, slack, violation
 from runtime.control.records import (
     STATUS_BRAKE,
     STATUS_INEXACT,

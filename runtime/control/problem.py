@@ -23,6 +23,7 @@ import math
 from collections.abc import Sequence
 from typing import NamedTuple
 
+from runtime.barriers.barrier import dot
 from runtime.control.class_k import GammaFn
 from runtime.errors import InvalidParameterError, NonFiniteInputError
 
@@ -133,19 +134,6 @@ def build_problem(ur: list[float], h: Sequence[float], lf: Sequence[float], lg: 
     # tuple.__new__ directly: the NamedTuple's generated __new__ is a Python-level call (~0.15 µs per step)
     return _new(CbfProblem, (ur, len(h), rows, gn, bn, norms, dropped or (), dead or (), far or (), lo, hi, h,
                              lg))
-
-
-def dot(a: Sequence[float], b: Sequence[float]) -> float:
-    """a · b for plain-float sequences of equal length."""
-    n = len(a)
-    if len(b) != n:
-        raise InvalidParameterError(f"cannot contract lengths {n} and {len(b)}")
-    if n == 2:  # m = 2 (the unicycle): same sum, without the loop
-        return a[0] * b[0] + a[1] * b[1]
-    s = 0.0
-    for i in range(n):
-        s += a[i] * b[i]
-    return s
 
 
 def row_violation(u: list[float], gn: list[list[float]], bn: list[float]) -> float:
