@@ -146,6 +146,9 @@ def barrier_cases() -> Cases:
     c.add(lb, "latched, barrier without gradients='always'", IP, "gradients='always'",
           lambda f: LB(DP(SQ, SQ), f.schedule, 0.5, 0.0))
     c.add(lb, "schedule a float", IP, "schedule", lambda f: LB(f.cbf2d, 1.0, 0.5, 0.0, mode="centroid"))
+    c.add(lb, "schedule other than the barrier's alpha0", IP, "schedule",
+          lambda f: LB(f.cbf2d, rt.Alpha0Schedule(tau=f.schedule.tau + 1.0, delta=f.schedule.delta), 0.5, 0.0,
+                       mode="centroid"))
     c.add(lb, "release_cosine NaN", IP, "release_cosine",
           lambda f: LB(f.cbf2d, f.schedule, math.nan, 0.0, mode="centroid"))
     c.add(lb, "release_speed a string", IP, "release_speed",

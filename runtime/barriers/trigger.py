@@ -108,6 +108,10 @@ class LatchedBarrier:
             )
         if not isinstance(schedule, Alpha0Schedule):
             raise InvalidParameterError("schedule must be an Alpha0Schedule", schedule=schedule)
+        own = getattr(impl, "alpha0", schedule)
+        if schedule != own:  # ḋ_min is recovered from the barrier's α̇0: both must use the same eq. 37
+            raise InvalidParameterError("schedule must be the wrapped barrier's alpha0 schedule",
+                                        schedule=schedule, barrier_alpha0=own)
         self.barrier, self.schedule, self.mode = barrier, schedule, mode
         self.release_cosine = finite_number("release_cosine", release_cosine)
         self.release_speed = finite_number("release_speed", release_speed)
