@@ -160,11 +160,29 @@ def contract_of(manifest: dict[str, Any]) -> Contract:
 
 
 def current() -> Contract:
-    """The contract of the configured ``generated/`` folder (no library needed: for tables and benchmarks)."""
-    from runtime.native.manifest import read_manifest
+    """The contract of the configured ``generated/`` folder (no library needed: for tables and benchmarks).
+
+    The manifest is read and parsed once per version of the file (path, mtime, size), not on every call:
+    several modules and the error paths ask for it.
+    """
+    from runtime.native.manifest import MANIFEST, read_manifest
     from runtime.native.paths import generated_dir
 
-    return contract_of(read_manifest(generated_dir()))
+    gen = generated_dir()
+    try:
+        st = (gen / MANIFEST).stat()
+    except OSError:
+        return contract_of(read_manifest(gen))  # raises the typed error naming the fix
+    return _current(str(gen), st.st_mtime_ns, st.st_size)
+
+
+@lru_cache(maxsize=8)
+def _current(gen: str, mtime_ns: int, size: int) -> Contract:
+    from pathlib import Path
+
+    from runtime.native.manifest import read_manifest
+
+    return contract_of(read_manifest(Path(gen)))
 
 
 def signatures(manifest: dict[str, Any]) -> dict[str, tuple[Any, list[Any]]]:
