@@ -59,7 +59,7 @@ def figure_scene(sc: Scenario, r: SimResult, path: Path, snapshot_time: float = 
     _scene3d(fig.add_subplot(2, 2, 1, projection="3d"), sc, r, plant, 0, "(a) initial")
     _scene3d(fig.add_subplot(2, 2, 2, projection="3d"), sc, r, plant, k_snap, "(b)")
     for idx, (label, xy) in enumerate((("(c) actual block-centre path (top view)", r.block_pos),
-                                       (f"(d) tracking reference: arc r = {sc.radius:.2f} m", r.x_ref))):
+                                       (f"(d) tracking reference: arc r = {sc.task.radius:.2f} m", r.x_ref))):
         ax = fig.add_subplot(2, 2, 3 + idx)
         _top_rect(ax, sc.obstacle.size, sc.obstacle.position, np.eye(3), color=CUBE, lw=2)
         ax.fill(*(sc.obstacle.position[:2] + np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]])

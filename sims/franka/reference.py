@@ -75,8 +75,8 @@ class JointReference:
 
 def make_arc(sc: Scenario, p0: Array) -> Arc:
     """The arc through the initial block centre p0 (module docstring)."""
-    return Arc(np.asarray(p0, dtype=float) - np.array([sc.radius, 0.0, 0.0]), sc.radius, sc.sweep,
-               sc.move_time)
+    return Arc(np.asarray(p0, dtype=float) - np.array([sc.task.radius, 0.0, 0.0]), sc.task.radius, sc.sweep,
+               sc.task.move_time)
 
 
 def orientation_error(rot: Array, rot_d: Array) -> Array:
@@ -99,8 +99,8 @@ def joint_reference(sc: Scenario, model: FrankaModel) -> JointReference:
         pos, rot, jac = model.pose(q)
         err = np.r_[x_d - pos, orientation_error(rot, rot0)]
         pinv = np.linalg.pinv(jac)
-        dq = pinv @ (np.r_[dx_d, 0.0, 0.0, 0.0] + sc.clik_gain * err) \
-            + (np.eye(7) - pinv @ jac) @ (sc.posture_gain * (sc.q0 - q))
+        dq = pinv @ (np.r_[dx_d, 0.0, 0.0, 0.0] + sc.task.clik_gain * err) \
+            + (np.eye(7) - pinv @ jac) @ (sc.task.posture_gain * (sc.q0 - q))
         qs[k], dqs[k], xs[k], dxs[k] = q, dq, x_d, dx_d
         q = q + dt * dq
     ddqs = np.gradient(dqs, dt, axis=0)

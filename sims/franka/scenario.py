@@ -170,26 +170,6 @@ class Scenario(ScenarioBase):
         """Swept angle of the arc [rad]."""
         return math.radians(self.task.sweep_deg)
 
-    # The reference generator (sims.franka.reference) reads these task values at the top level.
-    @property
-    def radius(self) -> float:
-        """Arc radius [m] (``task.radius``)."""
-        return self.task.radius
-
-    @property
-    def move_time(self) -> float:
-        """Duration of the motion [s] (``task.move_time``)."""
-        return self.task.move_time
-
-    @property
-    def clik_gain(self) -> float:
-        """Differential-IK gain [1/s] (``task.clik_gain``)."""
-        return self.task.clik_gain
-
-    @property
-    def posture_gain(self) -> float:
-        """Null-space posture gain [1/s] (``task.posture_gain``)."""
-        return self.task.posture_gain
 
 
 def load_scenario(path: Path | str = DEFAULT_SCENARIO, *, duration: float | None = None) -> Scenario:
