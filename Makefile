@@ -59,6 +59,7 @@ test-fast: build  ## the suite without the slow tier (IPOPT statistics, full reb
 
 sim: build  ## Simulations 1 and 2 with/without the CBF (+ a stress case): figures, metrics.json under out/
 	$(PY) -m sims.mobile --out $(OUT)/mobile/cbf
+	$(PY) -m sims.mobile --scenario sims/mobile/paper.json --out $(OUT)/mobile/paper
 	$(PY) -m sims.mobile --no-cbf --out $(OUT)/mobile/nocbf
 	$(PY) -m sims.mobile --scenario sims/mobile/headon.json --out $(OUT)/mobile/headon_stress
 	$(PY) -m sims.mobile --scenario sims/mobile/headon_latched.json --out $(OUT)/mobile/headon_latched

@@ -1,5 +1,6 @@
-"""Simulation 1 (section VI-A) on the shipped scenario: pymunk referee, safety evidence with and without the
-CBF, regression of metrics.json, the CLI outputs; plus the referee, metrics and progress helpers."""
+"""Simulation 1 (section VI-A) with the paper's method (paper.json) and the shipped settings (scenario.json):
+pymunk referee, safety evidence with and without the CBF, regression of metrics.json, the CLI outputs; plus
+the referee, metrics and progress helpers."""
 
 from __future__ import annotations
 
@@ -16,13 +17,13 @@ from sims.mobile.bench import bench_controller
 from sims.mobile.bench import main as bench_main
 from sims.mobile.metrics import compute_metrics
 from sims.mobile.progress import ProgressBar
-from sims.mobile.scenario import DEFAULT_SCENARIO, load_scenario
+from sims.mobile.scenario import DEFAULT_SCENARIO, PAPER_SCENARIO, load_scenario
 from sims.mobile.simulate import simulate
 from sims.mobile.world import World
 from sims.run_metrics import H_TOL, activations
 
-# Regression values of the shipped scenario (sims/mobile/scenario.json), with tolerances that allow for
-# floating-point and OSQP differences across platforms, not for behaviour changes.
+# Regression values of the paper's method on its scene (sims/mobile/paper.json), with tolerances that allow
+# for floating-point and OSQP differences across platforms, not for behaviour changes.
 EXPECTED_CBF = {"min_distance": {"blue": 0.4676, "green": 0.1228}, "min_h": {"blue": 0.1867, "green": 0.0724},
                 "tracking_rms": 1.8846}
 DIST_TOL, H_REG_TOL, RMS_TOL = 5e-3, 2e-3, 1e-2
@@ -30,7 +31,7 @@ DIST_TOL, H_REG_TOL, RMS_TOL = 5e-3, 2e-3, 1e-2
 
 @pytest.fixture(scope="module")
 def scenario():
-    return load_scenario()
+    return load_scenario(PAPER_SCENARIO)
 
 
 @pytest.fixture(scope="module")
@@ -187,7 +188,7 @@ def test_progress_bar_only_on_a_terminal() -> None:
 
 
 def test_scenario_validation(tmp_path) -> None:
-    raw = json.loads(DEFAULT_SCENARIO.read_text())
+    raw = json.loads(PAPER_SCENARIO.read_text())
     raw["qp"]["u_min"] = [1.0, -2.0]
     raw["qp"]["u_max"] = [0.0, 2.0]
     bad = tmp_path / "bad.json"

@@ -268,7 +268,7 @@ def test_a_bound_holds_exactly_where_the_validator_accepts(kappa: float) -> None
 
 
 def test_duplicate_keys_and_huge_numbers_are_errors(tmp_path) -> None:
-    text = mobile.DEFAULT_SCENARIO.read_text().replace('"dt": 0.01,', '"dt": 0.01, "dt": 0.02,')
+    text = mobile.PAPER_SCENARIO.read_text().replace('"dt": 0.01,', '"dt": 0.01, "dt": 0.02,')
     (tmp_path / "dup.json").write_text(text)
     with pytest.raises(ScenarioError, match=r"^dt: key given twice"):
         mobile.load_scenario(tmp_path / "dup.json")

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from runtime.errors import InvalidParameterError
+from sims.mobile.scenario import DEFAULT_SCENARIO
 from sims.suite import record as R
 from sims.suite.runner import Variant, run_seed, run_suite, shipped_variants
 from sims.suite.summary import markdown, summarize, wilson
@@ -23,8 +24,13 @@ def _variants() -> list[Variant]:
 
 def test_shipped_variants_follow_the_files():
     v = shipped_variants()
-    assert v["paper"].overrides == {} and v["paper"].use_cbf
+    assert v["paper"].overrides == {"trigger": {"mode": "centroid"}, "backup": {"mode": "off"}}
     assert v["latched"].overrides["trigger"]["mode"] == "latched" and not v["nocbf"].use_cbf
+    assert v["latched"].overrides["backup"] == {"mode": "off"} and v["paper"].use_cbf
+    for name in ("paper_gk", "latched_gk"):
+        assert v[name].overrides["backup"]["mode"] == "gatekeeper"
+    shipped = json.loads(DEFAULT_SCENARIO.read_text())  # latched_gk is what scenario.json adds to paper.json
+    assert {k: shipped[k] for k in ("trigger", "backup")} == v["latched_gk"].overrides
 
 
 def test_wilson_interval_known_values():

@@ -79,9 +79,11 @@ def test_scene_file_loads_through_the_scenario_schema(tmp_path):
     path.write_text(json.dumps(scene.data))
     sc = load_scenario(path)
     assert [o.name for o in sc.obstacles] == [e.name for e in scene.encounters]
-    assert sc.trigger.mode == "centroid" and sc.dt == 0.01 and sc.duration == 30.0
-    latched = scene.scenario({"trigger": {"mode": "latched"}})
-    assert latched.trigger.mode == "latched" and scene.data.get("trigger", {}).get("mode") == "centroid"
+    shipped = load_scenario()  # a scene file runs with the shipped controller settings
+    assert (sc.trigger, sc.backup, sc.cbf) == (shipped.trigger, shipped.backup, shipped.cbf)
+    assert sc.dt == 0.01 and sc.duration == 30.0
+    paper = scene.scenario({"trigger": {"mode": "centroid"}})  # a variant overrides, the data stay
+    assert paper.trigger.mode == "centroid" and scene.data["trigger"]["mode"] == "latched"
 
 
 def test_nominal_run_collides_with_a_generated_scene():

@@ -35,6 +35,8 @@ def _size(struct: str) -> int:
 #: ``dp2d_result``: length, index of |v_rel|, start of the gradients (grad_a then grad_b).
 DP2D_OUT_SIZE, DP2D_OUT_SPEED, DP2D_OUT_GRAD = (
     _size("dp2d_result"), _index("dp2d_result", "speed"), _index("dp2d_result", "grad_a"))
+#: Index of ``dp2d_result.witness_a`` (x, y), followed by ``witness_b`` (x, y).
+DP2D_OUT_WITNESS = _index("dp2d_result", "witness_a")
 #: The 2D barrier unpacks ``dp2d_result[:DP2D_OUT_SPEED + 1]`` in one ``tolist`` in this order.
 DP2D_HEAD = ("h", "alpha", "alpha0", "alpha0_dot", "d_min", "active", "overlap", "speed")
 if [_index("dp2d_result", f) for f in DP2D_HEAD] != list(range(len(DP2D_HEAD))):

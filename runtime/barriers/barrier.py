@@ -76,6 +76,12 @@ class CbfEvaluation:
         Trigger ⟨x_rel, v_rel⟩ ≤ 0 holds and |v_rel| is above the documented floor.
     grad_a, grad_b : BodyGradient
         Gradients of α* with respect to each body's state (zero when inactive).
+    alpha0_dot_omega_a : float
+        ∂α̇0/∂ω_A [dimensionless]: α̇0 is affine in A's angular rate ω_A (the witness points move with
+        it), α̇0(ω) = alpha0_dot + alpha0_dot_omega_a·(ω − omega_a). 0 unless the barrier reports it (2D
+        with ``couple_heading_rate``); :func:`lie_derivatives` then moves this term into L_g h.
+    omega_a : float
+        The ω_A [rad/s] that ``alpha0_dot`` was computed with.
     """
 
     h: float
@@ -87,6 +93,8 @@ class CbfEvaluation:
     grad_a: BodyGradient
     grad_b: BodyGradient
     timings: dict[str, float] = field(default_factory=dict)
+    alpha0_dot_omega_a: float = 0.0
+    omega_a: float = 0.0
 
     def dh_dt(self, rates_a: BodyRates, rates_b: BodyRates) -> Array | float:
         """dh/dt (eq. 40) for given state rates of both bodies.
@@ -110,7 +118,10 @@ def lie_derivatives(
     """Split dh/dt into L_f h + L_g h u for a controlled body A and an uncontrolled body B (eqs. 6, 40).
 
     L_f h = ⟨∂α/∂x_A, f_A⟩ + ⟨∂α/∂x_B, ẋ_B⟩ − α̇0 and L_g h = (∂α/∂x_A)ᵀ g_A, each inner product summed over
-    the position, orientation and velocity parts. Computed in plain floats (:func:`lie_derivatives_flat`);
+    the position, orientation and velocity parts. Where the record carries ∂α̇0/∂ω_A = s (a planar body
+    A whose heading rate ω_A = f_θ + g_θ u is driven by the input), α̇0 is taken at that ω_A rather than
+    at the ω_A it was computed with: L_f h −= s·(f_θ − ω_used) and L_g h −= s·g_θ (exact: α̇0 is affine
+    in ω_A). Computed in plain floats (:func:`lie_derivatives_flat`);
     rates that are not plain vectors and matrices go through the NumPy form :meth:`CbfEvaluation.dh_dt`.
 
     Parameters
@@ -133,7 +144,12 @@ def lie_derivatives(
         lf, lg = lie_derivatives_flat(ev, flat_drift(drift_a), flat_drift(drift_b), flat_input(input_a))
     except (TypeError, ValueError, AttributeError):  # not plain vectors and matrices: let NumPy decide
         lf = float(ev.dh_dt(drift_a, drift_b))
-        return lf, np.asarray(_contract(ev.grad_a, input_a), dtype=float).ravel()
+        lg_np = np.asarray(_contract(ev.grad_a, input_a), dtype=float).ravel()
+        s = ev.alpha0_dot_omega_a
+        if s:
+            lf -= s * (float(np.ravel(drift_a.orientation)[0]) - ev.omega_a)
+            lg_np = lg_np - s * np.asarray(input_a.orientation, dtype=float).reshape(-1, lg_np.size)[0]
+        return lf, lg_np
     return lf, np.array(lg, dtype=float)
 
 
@@ -180,7 +196,13 @@ def lie_derivatives_flat(
     a, b = ev.grad_a, ev.grad_b
     ga = a.position.tolist() + a.orientation.tolist() + a.velocity.tolist()  # flat_gradient, inlined
     gb = b.position.tolist() + b.orientation.tolist() + b.velocity.tolist()
-    return dot(ga, drift_a) + dot(gb, drift_b) - ev.alpha0_dot, [dot(ga, col) for col in input_a]
+    lf, lg = dot(ga, drift_a) + dot(gb, drift_b) - ev.alpha0_dot, [dot(ga, col) for col in input_a]
+    s = ev.alpha0_dot_omega_a
+    if s:  # α̇0 at the commanded heading rate (docstring of lie_derivatives); A is planar: one θ entry
+        io = len(a.position)
+        lf -= s * (drift_a[io] - ev.omega_a)
+        lg = [g - s * col[io] for g, col in zip(lg, input_a, strict=True)]
+    return lf, lg
 
 
 def _as_list(x: Any) -> list[Any]:

@@ -20,7 +20,10 @@ Documented choices
 * α̇0 (analytic) is −τ e^{−τ d_min} ḋ_min with ḋ_min from the rigid-body velocities v + ω·perp(w − p) of the
   witness points; ``alpha0_rate="finite_difference"`` is eq. 38 over ``fd_step`` seconds along the same
   constant-velocity, constant-heading-rate motion. α̇0 is a number fed into L_f h: when A's heading rate is
-  itself a control input (the unicycle's u1), pass the current command estimate.
+  itself a control input (the unicycle's u1), pass the current command estimate, or (a departure from
+  eq. 40, ``couple_heading_rate=True``, analytic rate only) let the record carry ∂α̇0/∂ω_A =
+  τ e^{−τ d_min} ⟨n, perp(w_A − p_A)⟩ / d_min (n = w_B − w_A), so that the Lie derivatives use α̇0 at the
+  commanded heading rate instead of the one passed (:func:`runtime.barriers.barrier.lie_derivatives`).
 """
 
 from __future__ import annotations
@@ -32,7 +35,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from runtime.barriers.abi import DP2D_OUT_GRAD, DP2D_OUT_SIZE, DP2D_OUT_SPEED, Dp2dArgs
+from runtime.barriers.abi import DP2D_OUT_GRAD, DP2D_OUT_SIZE, DP2D_OUT_SPEED, DP2D_OUT_WITNESS, Dp2dArgs
 from runtime.barriers.barrier import Alpha0Schedule, CbfEvaluation
 from runtime.barriers.base import ProjectionBarrier
 from runtime.barriers.native import NativeDriver
@@ -79,11 +82,14 @@ class DirectionalProjectionCbf2D(ProjectionBarrier):
         ε [m] > 0 of the smoothed centre distance in eq. 42.
     alpha0_rate, fd_step, gradients, record_timings
         The shared options (:class:`runtime.barriers.options.BarrierOptions`); ``fd_step`` in seconds.
+    couple_heading_rate : bool
+        Report ∂α̇0/∂ω_A in the record (module docstring; needs ``alpha0_rate="analytic"``). Default
+        False: α̇0 at the heading rate passed, as in eq. 40.
     library : Library, optional
         Defaults to :func:`runtime.native.library.load_library`.
     """
 
-    OPTIONS = (*ProjectionBarrier.OPTIONS, "smoothing", "library")
+    OPTIONS = (*ProjectionBarrier.OPTIONS, "smoothing", "couple_heading_rate", "library")
 
     def __init__(
         self,
@@ -97,11 +103,20 @@ class DirectionalProjectionCbf2D(ProjectionBarrier):
         fd_step: float = DEFAULT_FD_STEP,
         record_timings: bool = False,
         gradients: str = "when_active",
+        couple_heading_rate: bool = False,
         library: Any = None,
     ) -> None:
         opts = BarrierOptions.checked(v_floor, alpha0_rate, fd_step, gradients, record_timings)
         super().__init__(alpha0, opts, dim=2)
         self.smoothing = positive("smoothing", smoothing)
+        if type(couple_heading_rate) is not bool:
+            raise InvalidParameterError("couple_heading_rate must be True or False",
+                                        couple_heading_rate=couple_heading_rate)
+        if couple_heading_rate and self.alpha0_rate != "analytic":
+            raise InvalidParameterError("couple_heading_rate needs alpha0_rate='analytic' (eq. 38 is not "
+                                        "affine in the heading rate)", alpha0_rate=self.alpha0_rate)
+        self.couple_heading_rate = couple_heading_rate
+        self._couple = couple_heading_rate and alpha0.constant is None and float(alpha0.tau) != 0.0
         lib = library_arg(library)
         self.n_max = int(lib.n_max)
         # real_array first: strings, ragged, complex or object input get a GeometryError naming the shape
@@ -213,8 +228,21 @@ class DirectionalProjectionCbf2D(ProjectionBarrier):
                                       d_min=d_min, alpha0=alpha0, alpha0_dot=alpha0_dot)
         timings = {"c": t2 - t1, "total": time.perf_counter() - t0} if timed else {}
         if speed < self.v_floor:
-            return self._below_floor(alpha0, alpha0_dot, d_min, timings)
-        return self._record(alpha, alpha0, alpha0_dot, d_min, active != 0.0, g, timings)
+            ev = self._below_floor(alpha0, alpha0_dot, d_min, timings)
+        else:
+            ev = self._record(alpha, alpha0, alpha0_dot, d_min, active != 0.0, g, timings)
+        if self._couple and d_min > 0.0:
+            ev.__dict__.update(alpha0_dot_omega_a=self._rate_sensitivity(d_min),
+                               omega_a=float(heading_rate_a))
+        return ev
+
+    def _rate_sensitivity(self, d_min: float) -> float:
+        """∂α̇0/∂ω_A from the witness points of the last call (module docstring)."""
+        wax, way, wbx, wby = self._out[DP2D_OUT_WITNESS:DP2D_OUT_WITNESS + 4].tolist()
+        ax, ay = wax - float(self._x[0]), way - float(self._x[1])
+        nx, ny = wbx - wax, wby - way
+        tau = float(self.alpha0.tau)
+        return float(-tau * math.exp(-tau * d_min) * (nx * ay - ny * ax) / d_min)
 
     def _context(self) -> dict[str, Any]:
         """The state and set-up of the failed call, for the error."""

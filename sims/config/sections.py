@@ -89,9 +89,13 @@ class PlanarCbfConfig(CbfConfig):
     smoothing : float
         ε [m] of the smoothed centre distance in eq. 42, > 0. There is no κ: the 2D projections are
         segments and eq. 42 is exact.
+    couple_heading_rate : bool
+        α̇0 taken at the commanded heading rate (its ω_A term moved into L_g h) rather than at the previous
+        command (eq. 40 as printed; default false). A departure: ``runtime.barriers.cbf2d``.
     """
 
     smoothing: float = number(DEFAULT_SMOOTHING, gt=0.0)
+    couple_heading_rate: bool = False
 
     @property
     def alpha0(self) -> Alpha0Schedule:

@@ -1,6 +1,7 @@
 """Per-step controller time of Simulation 1: ``bench_controller()`` and ``python -m sims.mobile.bench``.
 
-One closed-loop run of the scenario with the CBF (:func:`sims.mobile.simulate.simulate`); the per-step
+One closed-loop run of the paper's scenario (``paper.json``: the DP-CBF-QP alone, no gatekeeper) with the
+CBF (:func:`sims.mobile.simulate.simulate`); the per-step
 controller times (barrier evaluations, QP logic with OSQP, and their total; plant, pymunk and logging
 excluded) are the ones ``metrics.json`` reports (:func:`sims.mobile.metrics.compute_metrics`), the wall time
 covers the whole run (set-up, controller, plant, pymunk, logging).
@@ -17,13 +18,13 @@ import time
 from pathlib import Path
 from typing import Any
 
-from sims.mobile.scenario import DEFAULT_SCENARIO
+from sims.mobile.scenario import PAPER_SCENARIO
 
 DEFAULT_DURATION_S = 60.0
 
 
 def bench_controller(
-    duration: float = DEFAULT_DURATION_S, scenario: Path | str = DEFAULT_SCENARIO
+    duration: float = DEFAULT_DURATION_S, scenario: Path | str = PAPER_SCENARIO
 ) -> dict[str, Any]:
     """Run the scenario once for ``duration`` seconds of simulated time and return its timing.
 
@@ -50,7 +51,7 @@ def bench_controller(
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m sims.mobile.bench", description=__doc__.split("\n\n")[0])
     p.add_argument("--duration", type=float, default=DEFAULT_DURATION_S, help="simulated time [s]")
-    p.add_argument("--scenario", type=Path, default=DEFAULT_SCENARIO, help="scenario JSON file")
+    p.add_argument("--scenario", type=Path, default=PAPER_SCENARIO, help="scenario JSON file")
     p.add_argument("--json", action="store_true", help="print the whole result as JSON")
     args = p.parse_args(argv)
     r = bench_controller(args.duration, args.scenario)

@@ -14,6 +14,9 @@ Definitions (units in the key names or below):
 * ``cbf_condition``: realized (h_{k+1} − h_k)/dt + γ h_k beside the QP's L_f h + L_g h u + γ h over the
   imposed steps of all obstacles (:mod:`sims.cbf_condition`: counts of imposed steps, violations and model
   shortfalls, minima [1/s]).
+* ``guard``: steps per gatekeeper status (:mod:`sims.mobile.gatekeeper`: ``qp`` the QP's input was
+  certified, ``backup`` / ``plan`` a backup input was applied instead, ``uncertified`` no certified plan;
+  ``off`` without the gatekeeper). ``timing_us`` includes the gatekeeper.
 * ``timing_us``: percentiles of the per-step controller time [µs]: barrier evaluations, QP logic (OSQP
   included), and their total; plant, pymunk and logging excluded.
 """
@@ -74,6 +77,7 @@ def compute_metrics(sc: Scenario, r: SimResult, scenario_path: str = "") -> dict
         "cbf_condition": cbf_condition(r.h, r.active, r.lf, r.lg, r.u, r.status, dt=sc.dt,
                                        gamma=sc.qp.gamma, use_cbf=r.use_cbf),
         "statuses": statuses,
+        "guard": {g: r.guard.count(g) for g in sorted(set(r.guard))},
         "osqp_iterations": {"total": int(r.iterations.sum()), "max": int(r.iterations.max(initial=0))},
         "timing_us": {"barrier": percentiles_us(r.barrier_time), "qp": percentiles_us(r.qp_time),
                       "total": percentiles_us(r.total_time)},

@@ -8,6 +8,7 @@ second for angular velocities. Frame: the world frame W (x right, y up).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from functools import cached_property
@@ -17,11 +18,12 @@ import numpy as np
 
 from runtime.barriers.barrier import Alpha0Schedule, Array
 from runtime.geometry.polygon2d import rectangle
-from sims.config import PlanarCbfConfig, QpConfig, ScenarioBase, ScenarioError, Vector, number, vector
+from sims.config import PlanarCbfConfig, QpConfig, ScenarioBase, ScenarioError, Vector, choice, number, vector
 from sims.mobile.nominal import LineTracker
 from sims.mobile.obstacles import CircularArcMotion
 
-DEFAULT_SCENARIO = Path(__file__).with_name("scenario.json")
+DEFAULT_SCENARIO = Path(__file__).with_name("scenario.json")  # shipped settings: paper.json + departures
+PAPER_SCENARIO = Path(__file__).with_name("paper.json")  # the paper's method alone (section VI-A)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -163,6 +165,26 @@ class MobileQpConfig(QpConfig):
 
 
 @dataclass(frozen=True, kw_only=True)
+class BackupConfig:
+    """The certified backup of :mod:`sims.mobile.gatekeeper` (section ``backup``, a departure from the paper).
+
+    Attributes
+    ----------
+    mode : {"off", "gatekeeper"}
+        ``"off"``: the CBF-QP alone, as in the paper (the default). ``"gatekeeper"``: every applied input
+        keeps a backup plan certified against the obstacles' predicted motion.
+    horizon : float
+        Length of a certified plan [s], > 0.
+    margin : float
+        Clearance a plan must keep [m], ≥ 0.
+    """
+
+    mode: str = choice(("off", "gatekeeper"), default="off")
+    horizon: float = number(10.0, gt=0.0)
+    margin: float = number(0.05, ge=0.0)
+
+
+@dataclass(frozen=True, kw_only=True)
 class Scenario(ScenarioBase):
     """Everything one run of Simulation 1 needs (sections of :class:`sims.config.ScenarioBase` and these).
 
@@ -175,6 +197,8 @@ class Scenario(ScenarioBase):
     cbf : PlanarCbfConfig
         The 2D DP-CBF (eq. 42) between the robot and each obstacle.
     qp : MobileQpConfig
+    backup : BackupConfig
+        Optional; off by default (the paper's CBF-QP alone).
     """
 
     robot: Robot
@@ -182,6 +206,7 @@ class Scenario(ScenarioBase):
     obstacles: tuple[Obstacle, ...]
     cbf: PlanarCbfConfig
     qp: MobileQpConfig
+    backup: BackupConfig = dataclasses.field(default_factory=BackupConfig)
 
     @property
     def alpha0(self) -> Alpha0Schedule:

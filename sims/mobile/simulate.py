@@ -28,6 +28,7 @@ from runtime.barriers.barrier import Array, CbfEvaluation
 from runtime.barriers.cbf2d import DirectionalProjectionCbf2D
 from runtime.barriers.trigger import LatchedBarrier
 from runtime.control import BodyState, CbfQpController, ObstacleTerm
+from sims.mobile.gatekeeper import Gatekeeper, ObstacleNow
 from sims.mobile.scenario import Scenario
 from sims.mobile.unicycle import barrier_rates, body_state, rk4_step
 from sims.mobile.world import World
@@ -41,7 +42,7 @@ def default_barrier(sc: Scenario, j: int) -> DirectionalProjectionCbf2D | Latche
     """DP-CBF between the robot and obstacle j (eq. 36 trigger, or latched: ``runtime.barriers.trigger``)."""
     cbf = DirectionalProjectionCbf2D(sc.robot.shape, sc.obstacles[j].shape, sc.alpha0, sc.cbf.v_floor,
                                      smoothing=sc.cbf.smoothing, alpha0_rate=sc.cbf.alpha0_rate,
-                                     gradients=sc.gradients)
+                                     gradients=sc.gradients, couple_heading_rate=sc.cbf.couple_heading_rate)
     tr = sc.trigger
     latched = tr.mode == "latched"
     return LatchedBarrier(cbf, sc.alpha0, tr.release_cosine, tr.release_speed) if latched else cbf
@@ -64,6 +65,7 @@ class SimResult:
     d_min : (n + 1, k) exact polygon distance [m]
     contact : (n + 1, k) pymunk contact at each sample
     status : (n,) controller status per step
+    guard : (n,) gatekeeper status per step (``sims.mobile.gatekeeper``; "off" without it)
     iterations : (n,) OSQP iterations
     violation : (n,) largest violation of an active CBF row at the applied u [1/s] (0 without the CBF)
     barrier_time, qp_time, total_time : (n,) seconds per step (controller only, no plant or pymunk)
@@ -85,6 +87,7 @@ class SimResult:
     d_min: Array
     contact: Array
     status: list[str]
+    guard: list[str]
     iterations: Array
     violation: Array
     barrier_time: Array
@@ -120,6 +123,11 @@ def simulate(
                            slack_linear=qp.slack_linear, slack_quadratic=qp.slack_quadratic)
     motions = [o.motion for o in sc.obstacles]
     world = World(sc.robot.shape, [o.shape for o in sc.obstacles])
+    gate = None
+    if use_cbf and sc.backup.mode == "gatekeeper":
+        gate = Gatekeeper(0.5 * np.array((sc.robot.length, sc.robot.width)), dt, qp.u_min, qp.u_max,
+                          horizon=sc.backup.horizon, margin=sc.backup.margin)
+    halves = [0.5 * np.array((o.length, o.width)) for o in sc.obstacles]
 
     t = np.arange(n + 1) * dt
     state = np.empty((n + 1, 4))
@@ -131,6 +139,7 @@ def simulate(
     d_min = np.empty((n + 1, k))
     contact = np.zeros((n + 1, k), dtype=bool)
     status: list[str] = []
+    guard: list[str] = []
     iters = np.zeros(n, dtype=int)
     viol = np.zeros(n)
     t_bar, t_qp, t_tot = np.zeros(n), np.zeros(n), np.zeros(n)
@@ -154,10 +163,20 @@ def simulate(
             drift, inp = barrier_rates(s)
             rec = ctrl.step(u_ref, ego, drift, inp, terms, u_brake=sc.task.tracker.brake(s))
             u = rec.u
+            if gate is not None:
+                t_g = time.perf_counter()
+                now = [ObstacleNow(o.position, o.heading, o.velocity, o.heading_rate, hf)
+                       for o, hf in zip(samples, halves, strict=True)]
+                u, g = gate.filter(s, np.asarray(u, dtype=float), now)
+                guard.append(g)
+                rec_total = rec.total_time + time.perf_counter() - t_g
+            else:
+                guard.append("off")
+                rec_total = rec.total_time
             status.append(rec.status)
             iters[i] = rec.iterations
             viol[i] = rec.max_violation
-            t_bar[i], t_qp[i], t_tot[i] = rec.barrier_time, rec.qp_time, rec.total_time
+            t_bar[i], t_qp[i], t_tot[i] = rec.barrier_time, rec.qp_time, rec_total
             h[i], alpha[i], alpha0[i] = rec.h, rec.alpha, rec.alpha0
             active[i], d_min[i] = rec.active, rec.d_min
             lf[i], lg[i] = rec.lf, rec.lg
@@ -167,6 +186,7 @@ def simulate(
             t_bar[i] = t_tot[i] = time.perf_counter() - t0
             u = np.clip(u_ref, qp.u_min, qp.u_max)
             status.append(STATUS_NOMINAL)
+            guard.append("off")
             h[i], alpha[i], alpha0[i] = [e.h for e in evs], [e.alpha for e in evs], [e.alpha0 for e in evs]
             active[i], d_min[i] = [e.active for e in evs], [e.d_min for e in evs]
         u_log[i], u_ref_log[i] = u, u_ref
@@ -184,7 +204,7 @@ def simulate(
                 for j in range(k)]  # fmt: skip
     return SimResult(
         use_cbf=use_cbf, t=t, state=state, obstacles=obs, u=u_log, u_ref=u_ref_log, h=h, alpha=alpha,
-        alpha0=alpha0, active=active, lf=lf, lg=lg, d_min=d_min, contact=contact, status=status,
+        alpha0=alpha0, active=active, lf=lf, lg=lg, d_min=d_min, contact=contact, status=status, guard=guard,
         iterations=iters, violation=viol, barrier_time=t_bar, qp_time=t_qp, total_time=t_tot,
         contact_episodes=list(world.contact_episodes), controller_stats=ctrl.stats if use_cbf else {},
         wall_time=time.perf_counter() - wall0,

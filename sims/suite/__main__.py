@@ -1,4 +1,5 @@
-"""``python -m sims.suite [--seeds N] [--first-seed S] [--variants paper,latched,nocbf] [--subset nocbf=200]
+"""``python -m sims.suite [--seeds N] [--first-seed S] [--variants paper,latched,latched_gk,nocbf]
+[--variant NAME=JSON] [--subset nocbf=200]
 [--workers W] [--scheduler ADDR] [--out DIR] [--write-scenes] [--resume | --summary-only]``
 
 Runs the random-scene suite of Simulation 1 (:mod:`sims.suite.runner`) and writes into DIR (default
@@ -29,6 +30,17 @@ def _subset(text: str) -> dict[str, int]:
     return out
 
 
+def _variant(text: str) -> tuple[str, dict[str, Any]]:
+    name, _, body = text.partition("=")
+    try:
+        overrides = json.loads(body)
+    except json.JSONDecodeError as e:
+        raise argparse.ArgumentTypeError(f"--variant {name}: not JSON ({e})") from None
+    if not name or not isinstance(overrides, dict):
+        raise argparse.ArgumentTypeError(f"--variant: expected NAME={{...}}, got {text!r}")
+    return name, overrides
+
+
 def _read(path: Path) -> list[dict[str, Any]]:
     """The records of a ``records.jsonl`` file (the last one wins for a repeated (seed, variant))."""
     recs: dict[tuple[int, str], dict[str, Any]] = {}
@@ -43,9 +55,13 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m sims.suite", description=__doc__.split("\n\n")[1])
     p.add_argument("--seeds", type=int, default=1000, help="number of seeds")
     p.add_argument("--first-seed", type=int, default=0, help="first seed")
-    p.add_argument("--variants", default="paper,latched,nocbf", help="comma-separated variant names")
+    p.add_argument("--variants", default="paper,latched,latched_gk,nocbf",
+                   help="comma-separated variant names")
     p.add_argument("--subset", type=_subset, default={"nocbf": 200},
                    help="NAME=COUNT,...: run a variant on the first COUNT seeds only (default nocbf=200)")
+    p.add_argument("--variant", type=_variant, action="append", default=[], metavar="NAME=JSON",
+                   help="define a variant by the scenario keys it overrides, e.g. "
+                        "'gk_fast={\"backup\": {\"horizon\": 5}}'; repeatable, then name it in --variants")
     p.add_argument("--workers", type=int, default=2, help="Dask worker processes; 0 = in-process")
     p.add_argument("--scheduler", default=None, help="address of an existing Dask scheduler")
     p.add_argument("--out", type=Path, default=Path("out/suite"), help="output folder")
@@ -57,10 +73,11 @@ def main(argv: list[str] | None = None) -> int:
     if args.seeds < 1 or args.first_seed < 0 or args.workers < 0:
         p.error("--seeds must be >= 1, --first-seed and --workers >= 0")
 
-    from sims.suite.runner import Progress, run_suite, shipped_variants
+    from sims.suite.runner import Progress, Variant, run_suite, shipped_variants
     from sims.suite.summary import markdown, summarize
 
     known = shipped_variants()
+    known.update({name: Variant(name, overrides) for name, overrides in args.variant})
     names = [v for v in args.variants.split(",") if v]
     unknown = [v for v in names if v not in known]
     if unknown or not names:

@@ -105,7 +105,7 @@ def run_record(scene: Scene, variant: str, sc: Scenario, r: SimResult, nominal: 
         "min_distance": min(o["min_distance"] for o in obstacles),
         "negative_activations": sum(o["negative_activations"] for o in obstacles),
         "statuses": statuses, "relaxed_steps": statuses.get(STATUS_RELAXED, 0),
-        "brake_steps": statuses.get(STATUS_BRAKE, 0),
+        "brake_steps": statuses.get(STATUS_BRAKE, 0), "guard": m["guard"],
         "tracking_rms": m["tracking_rms"], **conservatism(sc, r, nominal),
         "cbf_condition": m["cbf_condition"], "max_cbf_violation": m["max_cbf_violation"],
         "wall_time_s": m["wall_time_s"], "obstacles": obstacles, "error": None,

@@ -1,10 +1,13 @@
 """The suite: seeds × variants of Simulation 1, in-process or on a Dask ``LocalCluster``.
 
 A *variant* is a controller setting applied to every scene: a JSON object merged into the scene's data
-(as a scenario file's keys override its ``extends`` base) and whether the CBF is on. Shipped variants:
+(as a scenario file's keys override its ``extends`` base) and whether the CBF is on. The scenes carry the
+shipped settings of ``sims/mobile/scenario.json``; the shipped variants set the trigger and the backup:
 
-* ``paper``: the settings of ``sims/mobile/scenario.json`` (trigger eq. 36);
-* ``latched``: the same with the ``trigger`` section of ``sims/mobile/headon_latched.json``;
+* ``paper``: the paper's method alone (``paper.json``: trigger eq. 36, no backup);
+* ``latched``: the latched trigger of ``sims/mobile/headon_latched.json``, no backup;
+* ``paper_gk``: the paper's trigger with the certified backup of :mod:`sims.mobile.gatekeeper`;
+* ``latched_gk``: the latch and the backup, i.e. the shipped settings of ``scenario.json``;
 * ``nocbf``: the clipped nominal controller (every scene is built to collide with it).
 
 One task per seed generates the scene, checks its avoidability (:mod:`sims.suite.escape`, once per seed)
@@ -25,9 +28,10 @@ from pathlib import Path
 from typing import Any
 
 from runtime.errors import InvalidParameterError
-from sims.mobile.scenario import DEFAULT_SCENARIO
+from sims.mobile.scenario import DEFAULT_SCENARIO, PAPER_SCENARIO
 
 LATCHED_FILE = DEFAULT_SCENARIO.with_name("headon_latched.json")
+PAPER_FILE = PAPER_SCENARIO
 
 
 @dataclass(frozen=True)
@@ -40,9 +44,15 @@ class Variant:
 
 
 def shipped_variants() -> dict[str, Variant]:
-    """``paper``, ``latched`` and ``nocbf`` (module docstring); the latch is read from its file."""
+    """The variants of the module docstring; the latch and the backup are read from their files."""
     latched = json.loads(LATCHED_FILE.read_text())["trigger"]
-    return {"paper": Variant("paper"), "latched": Variant("latched", {"trigger": latched}),
+    backup = json.loads(DEFAULT_SCENARIO.read_text())["backup"]
+    paper = json.loads(PAPER_FILE.read_text()).get("trigger", {"mode": "centroid"})
+    off = {"mode": "off"}
+    return {"paper": Variant("paper", {"trigger": paper, "backup": off}),
+            "latched": Variant("latched", {"trigger": latched, "backup": off}),
+            "paper_gk": Variant("paper_gk", {"trigger": paper, "backup": backup}),
+            "latched_gk": Variant("latched_gk", {"trigger": latched, "backup": backup}),
             "nocbf": Variant("nocbf", use_cbf=False)}
 
 

@@ -47,6 +47,12 @@ def _median(x: list[float]) -> float | None:
     return float(np.median(x)) if x else None
 
 
+def _overridden(r: dict[str, Any]) -> int:
+    """Steps where the gatekeeper applied something other than the QP's input (0 without it)."""
+    g = r.get("guard", {})
+    return int(g.get("backup", 0) + g.get("plan", 0) + g.get("uncertified", 0))
+
+
 def summarize_variant(recs: Sequence[dict[str, Any]]) -> dict[str, Any]:
     """Summary of one variant's records (module docstring)."""
     ok = [r for r in recs if r.get("error") is None]
@@ -76,6 +82,9 @@ def summarize_variant(recs: Sequence[dict[str, Any]]) -> dict[str, Any]:
         "negative_activation_runs": len(neg),
         "negative_activation_collided": sum(r["collided"] for r in neg),
         "qp_failing_runs": len(qpf), "brake_runs": sum(1 for r in av if r["brake_steps"] > 0),
+        "guard_runs": sum(1 for r in av if _overridden(r) > 0),
+        "guard_steps": {g: sum(r.get("guard", {}).get(g, 0) for r in av)
+                        for g in ("qp", "backup", "plan", "uncertified")},
         "cbf_condition": {
             "imposed_steps": sum(c["imposed_steps"] for c in cc),
             "violations": sum(c["violations"] for c in cc),
@@ -133,6 +142,11 @@ def markdown(summary: dict[str, Any], title: str = "Simulation 1 random-scene su
           for s in summary.values()]),
         ("runs with relaxed/brake steps (brake)",
          [f"{s['qp_failing_runs']} ({s['brake_runs']})" for s in summary.values()]),
+        ("runs where the gatekeeper overrode the QP",
+         [str(s["guard_runs"]) for s in summary.values()]),
+        ("gatekeeper steps backup / plan / uncertified",
+         [f"{g['backup']} / {g['plan']} / {g['uncertified']}"
+          for g in (s["guard_steps"] for s in summary.values())]),
         ("imposed steps", [str(s["cbf_condition"]["imposed_steps"]) for s in summary.values()]),
         ("realized-condition violations (QP satisfied / failing)",
          [f"{c['violations']} ({c['violations_qp_satisfied']} / {c['violations_qp_failing']})"

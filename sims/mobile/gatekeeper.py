@@ -1,0 +1,120 @@
+"""A certified backup for the CBF-QP of Simulation 1 (a departure from the paper; README, issue 14).
+
+The DP-CBF-QP alone cannot promise safety under the input box: the constraint of eq. 41 can become
+infeasible (the relaxed QP then lets h fall), its trigger can release too early, and its linear model
+misses the barrier's kinks. The gatekeeper (after Agrawal & Panagou's *gatekeeper* and the backup-set
+idea of Gurriet et al.) keeps one *committed plan*, an input sequence over ``horizon`` seconds that is
+certified clear of every obstacle's predicted motion by :func:`sims.mobile.backup.clearance`. Per step:
+
+1. the CBF-QP's input u_qp followed by each backup policy (:func:`sims.mobile.backup.family`) is a
+   candidate; the first certified one is committed and u_qp is applied (status ``qp``);
+2. else a backup policy started now is tried the same way (status ``backup``, its first input applied);
+3. else the committed plan's next input is applied (status ``plan``); it was certified when committed;
+4. with no plan left, the braking input (status ``uncertified``, counted: the guarantee is void there).
+
+The prediction is the obstacles' current speed and turn rate (:func:`sims.mobile.backup.predict`); where it
+holds and the plan was certified, the robot stays ``margin`` clear for the plan's horizon. Units: m, s, rad.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from runtime.barriers.barrier import Array
+from sims.mobile.backup import ObstaclePrediction, clearance, family, policy_inputs, predict, rollout
+
+STATUS_QP = "qp"
+STATUS_BACKUP = "backup"
+STATUS_PLAN = "plan"
+STATUS_UNCERTIFIED = "uncertified"
+GUARD_STATUSES = (STATUS_QP, STATUS_BACKUP, STATUS_PLAN, STATUS_UNCERTIFIED)
+
+
+@dataclass(frozen=True)
+class ObstacleNow:
+    """What the gatekeeper reads of one obstacle at the current time (world frame W)."""
+
+    position: Array  # (2,) centroid [m]
+    heading: float  # [rad], long side along the velocity
+    velocity: Array  # (2,) [m/s]
+    heading_rate: float  # [rad/s]
+    half: Array  # (2,) half length and half width [m]
+
+
+@dataclass
+class Gatekeeper:
+    """Certified backup plans for the unicycle (module docstring).
+
+    Parameters
+    ----------
+    half : (2,) robot half length and half width [m]
+    dt : control step [s]; plans are sequences of inputs held for dt each
+    u_min, u_max : (2,) input box (u1 [rad/s], u2 [m/s²])
+    horizon : length of a plan [s]
+    margin : clearance a plan must keep [m]
+    stride : samples between the checked ones (the inter-sample allowance grows with it)
+    """
+
+    half: Array
+    dt: float
+    u_min: Array
+    u_max: Array
+    horizon: float = 10.0
+    margin: float = 0.05
+    stride: int = 2
+    counts: dict[str, int] = field(default_factory=lambda: dict.fromkeys(GUARD_STATUSES, 0))
+
+    def __post_init__(self) -> None:
+        self.n = int(round(self.horizon / self.dt))
+        self.checked = np.arange(self.stride, self.n + 1, self.stride)
+        self.policies = family(float(min(-self.u_min[0], self.u_max[0])))
+        self.plan: Array | None = None  # (r, 2) inputs still to apply, first = next step
+        self.preferred = 0  # policy of the last certified plan, tried first
+
+    def _certify(self, s: Array, first: Array | None, policies: Array,
+                 pred: ObstaclePrediction) -> tuple[int, Array] | None:
+        """First policy (in the given order) whose plan is certified, and that plan's (n, 2) inputs."""
+        p = policies.shape[0]
+        lead = 0 if first is None else 1
+        v_start = np.full(p, s[3] + (0.0 if first is None else first[1] * self.dt))
+        u1, u2 = policy_inputs(v_start, policies, self.n - lead, self.dt, self.u_min, self.u_max)
+        if first is not None:
+            u1 = np.concatenate((np.full((p, 1), first[0]), u1), axis=1)
+            u2 = np.concatenate((np.full((p, 1), first[1]), u2), axis=1)
+        poses = rollout(s, u1, u2, self.dt)
+        speeds = np.abs(s[3]) + self.dt * np.cumsum(np.abs(u2), axis=1).max(axis=1)
+        turn = np.abs(u1).max(axis=1)
+        clear = clearance(poses, speeds, turn, self.half, pred, self.checked, self.stride * self.dt,
+                          need=self.margin)
+        ok = np.flatnonzero(clear >= self.margin)
+        if ok.size == 0:
+            return None
+        i = int(ok[0])
+        return i, np.stack((u1[i], u2[i]), axis=1)
+
+    def filter(self, s: Array, u_qp: Array, obstacles: list[ObstacleNow]) -> tuple[Array, str]:
+        """The input to apply at state s = (x, y, θ, v) and its status (module docstring)."""
+        order = np.r_[self.preferred, np.delete(np.arange(len(self.policies)), self.preferred)]
+        quick = order[:2] if self.preferred != 0 else order[:1]
+        pred = predict(np.array([o.position for o in obstacles]), np.array([o.heading for o in obstacles]),
+                       np.array([o.velocity for o in obstacles]),
+                       np.array([o.heading_rate for o in obstacles]), np.array([o.half for o in obstacles]),
+                       self.checked * self.dt)
+        for first, subset in ((u_qp, quick), (u_qp, order[len(quick):]), (None, order)):
+            found = self._certify(s, first, self.policies[subset], pred)
+            if found is not None:
+                i, plan = found
+                self.preferred = int(subset[i])
+                self.plan = plan[1:]
+                status = STATUS_QP if first is not None else STATUS_BACKUP
+                self.counts[status] += 1
+                return plan[0].copy(), status
+        if self.plan is not None and len(self.plan) > 0:
+            u, self.plan = self.plan[0].copy(), self.plan[1:]
+            self.counts[STATUS_PLAN] += 1
+            return u, STATUS_PLAN
+        self.counts[STATUS_UNCERTIFIED] += 1
+        return np.array((0.0, float(np.clip(-s[3] / self.dt, self.u_min[1], self.u_max[1])))), \
+            STATUS_UNCERTIFIED
