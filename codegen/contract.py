@@ -121,11 +121,11 @@ STRUCTS: tuple[Struct, ...] = (
         _p("warm", "const double *", "(z_x, z_y, lambda_A) or NULL; may alias &out->z"),
         _p("out", "double *", "the result (written after the solve)", target="dp3d_result"),
         _p("grad", "double *", "(18) d alpha / d (r_a, omega_a, v_a, r_b, omega_b, v_b), or NULL"),
-        _p("hull_a", "int *", "hull vertex indices into qa, CCW (ka ints), or NULL"),
-        _p("hull_b", "int *", "hull vertex indices into qb, CCW (kb ints), or NULL"),
+        _p("hull_a", "int *", "exact hull vertex indices into qa, CCW (ka ints), or NULL"),
+        _p("hull_b", "int *", "exact hull vertex indices into qb, CCW (kb ints), or NULL"),
         _d("kappa", "LogSumExp sharpness (> 0)"),
         _d("tol", "scaled KKT tolerance"),
-        _d("hull_tol", "relative tolerance of hull2d"),
+        _d("hull_tol", "merge tolerance of the hull2d outline (>= 0)"),
         _i("ka", "vertex count of A, 4 <= ka <= K_MAX"),
         _i("kb", "vertex count of B, 4 <= kb <= K_MAX"),
         _i("max_iter", "Newton iteration cap per phase"),
@@ -217,6 +217,7 @@ STATUSES: tuple[Status, ...] = (
            "rot_a or rot_b is not a proper rotation matrix to 1e-6 (RR^T = I, det R = +1)"),
     Status("HULL2D_BAD_COUNT", -50, "InvalidParameterError", "hull2d: point count outside [1, HULL2D_MAX]"),
     Status("HULL2D_NONFINITE", -51, "NonFiniteInputError", "hull2d: NaN or inf coordinate"),
+    Status("HULL2D_BAD_TOL", -52, "InvalidParameterError", "hull2d: rel_tol must be finite and >= 0"),
 )
 
 FLAGS: tuple[Flag, ...] = (
@@ -249,8 +250,10 @@ DRIVERS: tuple[Driver, ...] = (
            ("kappa", _D), ("zl", _P), ("grad_a", _W), ("grad_b", _W), ("dz_a", _W), ("dz_b", _W)),
            "gradients from the KKT system (eqs. 11-13) at a given (z, lambda): for tests"),
     Driver("check_polygon", "int", (("v", _P), ("n", _I)), "0 or a SHAPE code"),
-    Driver("hull2d", "int", (("pts", _P), ("n", _I), ("rel_tol", _D), ("idx_out", "int *")),
-           "convex hull size (>= 1), or HULL2D_BAD_COUNT / HULL2D_NONFINITE"),
+    Driver("hull2d", "int", (("pts", _P), ("n", _I), ("rel_tol", _D), ("idx_out", "int *"),
+           ("keep_out", "int *")),
+           "exact convex hull size (>= 1) and the outline's kept edges (keep_out, or NULL), or "
+           "HULL2D_BAD_COUNT / HULL2D_NONFINITE / HULL2D_BAD_TOL"),
     Driver("dp3d_call", "int", (("a", "const dp3d_args *"),), "3D pipeline on one struct"),
     Driver("dp2d_call", "int", (("a", "const dp2d_args *"),), "2D pipeline on one struct"),
     Driver("poly_distance2d", "int", (("a", _P), ("na", _I), ("b", _P), ("nb", _I),

@@ -14,7 +14,7 @@ all: $(OUT)/libdpcbf.so
 
 $(OUT)/libdpcbf.so: $(GEN_SRC) $(DRV_SRC) $(wildcard *.h) $(wildcard $(CSRC)/*.h)
 	$(CC) $(CFLAGS) -I. -I$(CSRC) $(GEN_SRC) $(DRV_SRC) -o $@ $(LIBS)
-	printf '{"stamp_version": 1, "library": "%s", "size": %s, "sha256": "%s", "manifest_hash": "91f75b223b694a53b0b9d578746ca7f6ff2c7769efdf4853af27516d4f3cf3df", "compiler": "%s", "cflags": []}\n' libdpcbf.so $$(wc -c < $@) $$(sha256sum $@ | cut -d' ' -f1) "$(CC)" > $@.stamp.json
+	printf '{"stamp_version": 1, "library": "%s", "size": %s, "sha256": "%s", "manifest_hash": "4a67bfde38cae82b6f651d17a52e4a364bbac74b501569fd8b3d3033b8281871", "compiler": "%s", "cflags": []}\n' libdpcbf.so $$(wc -c < $@) $$(sha256sum $@ | cut -d' ' -f1) "$(CC)" > $@.stamp.json
 
 clean:
 	rm -f $(OUT)/libdpcbf.so $(OUT)/libdpcbf.so.stamp.json

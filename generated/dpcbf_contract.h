@@ -36,6 +36,7 @@ typedef enum {
     DPCBF_DP3D_BAD_ROTATION = -44, /* rot_a or rot_b is not a proper rotation matrix to 1e-6 (RR^T = I, det R = +1) */
     DPCBF_HULL2D_BAD_COUNT = -50, /* hull2d: point count outside [1, HULL2D_MAX] */
     DPCBF_HULL2D_NONFINITE = -51, /* hull2d: NaN or inf coordinate */
+    DPCBF_HULL2D_BAD_TOL = -52, /* hull2d: rel_tol must be finite and >= 0 */
 } dpcbf_status;
 
 /* Shape codes, combined as DPCBF_SHAPE_A - code or DPCBF_SHAPE_B - code. */
@@ -103,11 +104,11 @@ typedef struct {
     const double *warm; /* (z_x, z_y, lambda_A) or NULL; may alias &out->z */
     dpcbf_dp3d_result *out; /* the result (written after the solve) */
     double *grad; /* (18) d alpha / d (r_a, omega_a, v_a, r_b, omega_b, v_b), or NULL */
-    int *hull_a; /* hull vertex indices into qa, CCW (ka ints), or NULL */
-    int *hull_b; /* hull vertex indices into qb, CCW (kb ints), or NULL */
+    int *hull_a; /* exact hull vertex indices into qa, CCW (ka ints), or NULL */
+    int *hull_b; /* exact hull vertex indices into qb, CCW (kb ints), or NULL */
     double kappa; /* LogSumExp sharpness (> 0) */
     double tol; /* scaled KKT tolerance */
-    double hull_tol; /* relative tolerance of hull2d */
+    double hull_tol; /* merge tolerance of the hull2d outline (>= 0) */
     int ka; /* vertex count of A, 4 <= ka <= K_MAX */
     int kb; /* vertex count of B, 4 <= kb <= K_MAX */
     int max_iter; /* Newton iteration cap per phase */
@@ -175,8 +176,8 @@ DPCBF_EXPORT int dpcbf_min_scaling_pp_batch(int n_pairs, const double *va, const
 DPCBF_EXPORT int dpcbf_min_scaling_pp_kkt_sensitivity(const double *va, int na, const double *vb, int nb, double kappa, const double *zl, double *grad_a, double *grad_b, double *dz_a, double *dz_b);
 /* 0 or a SHAPE code */
 DPCBF_EXPORT int dpcbf_check_polygon(const double *v, int n);
-/* convex hull size (>= 1), or HULL2D_BAD_COUNT / HULL2D_NONFINITE */
-DPCBF_EXPORT int dpcbf_hull2d(const double *pts, int n, double rel_tol, int *idx_out);
+/* exact convex hull size (>= 1) and the outline's kept edges (keep_out, or NULL), or HULL2D_BAD_COUNT / HULL2D_NONFINITE / HULL2D_BAD_TOL */
+DPCBF_EXPORT int dpcbf_hull2d(const double *pts, int n, double rel_tol, int *idx_out, int *keep_out);
 /* 3D pipeline on one struct */
 DPCBF_EXPORT int dpcbf_dp3d_call(const dpcbf_dp3d_args *a);
 /* 2D pipeline on one struct */

@@ -14,7 +14,7 @@ from runtime.errors import (
     TooManyVerticesError,
 )
 from runtime.geometry.distance3d import PairDistance
-from runtime.geometry.hull import hull_indices
+from runtime.geometry.hull import hull_indices, outline
 from runtime.geometry.polytope import ConvexPolytope
 from runtime.geometry.rotation import BRANCH_SWITCH, exp_so3, project_points, projection_rotation
 
@@ -286,6 +286,54 @@ def test_gradients_match_finite_differences(lib):
                                        err_msg=f"{body}.{field}")
         checked += 1
     assert switches < checked  # hull switches are rare events, not the norm
+
+
+def _outline_keys(cbf, a: dict) -> tuple:
+    """Exact hulls and the outline's kept edges of both projections (what the gradients hold fixed)."""
+    pa, pb = _hulls_numpy(cbf, a)
+    out = []
+    for p in (pa, pb):
+        h, keep, _ = outline(p, cbf._driver.args.hull_tol)
+        out += [tuple(h.tolist()), tuple(keep.tolist())]
+    return tuple(out)
+
+
+def test_gradients_through_merged_outline_vertices(lib):
+    """With hull_tol 5e-3 near face-parallel directions the outline merges corners into line intersections
+    (runtime/geometry/hull.py); the gradient through those vertices (dp3d.c intersection_vjp) matches
+    central differences, merge set held fixed."""
+    rng = np.random.default_rng(15)
+    cbf = make(lib, BLOCK, CUBE, warm_start=False, tol=1e-13, hull_tol=5e-3)
+    h = 1e-7
+    checked = 0
+    for _ in range(60):
+        rot = exp_so3(rng.normal(size=3) * 0.3)
+        nrm = rot @ BLOCK.normals[int(rng.integers(6))]
+        t = np.cross(nrm, rng.normal(size=3))
+        v = -(t / np.linalg.norm(t) + nrm * rng.uniform(2e-4, 2e-3))  # almost parallel to a block face
+        a = {"pos_a": np.zeros(3), "rot_a": rot, "vel_a": np.zeros(3), "pos_b": -0.5 * v / np.linalg.norm(v)
+             + rng.normal(size=3) * 0.03, "rot_b": np.eye(3), "vel_b": v}
+        key = _outline_keys(cbf, a)
+        if all(key[1]):  # nothing merged on A: not the case under test
+            continue
+        ev = cbf.evaluate(**a)
+        assert ev.active
+        same = True
+        for body in "ab":
+            for field in GRAD_FIELDS:
+                g = np.zeros(3)
+                for i in range(3):
+                    e = np.zeros(3)
+                    e[i] = h
+                    ap_, am_ = _perturbed(a, body, field, e), _perturbed(a, body, field, -e)
+                    same &= _outline_keys(cbf, ap_) == key == _outline_keys(cbf, am_)
+                    g[i] = (cbf.evaluate(**ap_).alpha - cbf.evaluate(**am_).alpha) / (2 * h)
+                got = getattr(ev.grad_a if body == "a" else ev.grad_b, field)
+                if same:
+                    np.testing.assert_allclose(got, g, rtol=1e-5, atol=2e-5 * max(1.0, np.abs(g).max()),
+                                               err_msg=f"{body}.{field}")
+        checked += same
+    assert checked >= 20
 
 
 def test_gradient_invariances(lib):

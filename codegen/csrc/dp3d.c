@@ -15,11 +15,12 @@
 typedef struct {
     double p2[2 * KMAX];     /* projected vertices, (k, 2) row-major */
     double jac[2 * KMAX * 9]; /* column-major (2 KMAX, 9): d p2 / d (r, omega, v_rel) */
-    int hull[KMAX], nh;
-    double poly[2 * NMAX];   /* hull polygon, CCW, row-major */
+    int hull[KMAX], nh;      /* exact hull of p2, CCW */
+    int kept[KMAX], nk;      /* hull edges whose half-planes bound the outline (hull2d.h) */
+    double poly[2 * NMAX];   /* outline polygon (contains the hull), CCW, row-major */
 } Projected;
 
-/* One body through the generated projection, then its hull. Returns 0 or a DP3D code. */
+/* One body through the generated projection, then its hull and outline. Returns 0 or a DP3D code. */
 static int project(const double *q, int k, const double *r, const double *rot, const double *v_rel,
                    double hull_tol, Projected *pr) {
     double qbuf[3 * KMAX], rot_cm[9];
@@ -30,25 +31,57 @@ static int project(const double *q, int k, const double *r, const double *rot, c
     const double *in[] = {qbuf, r, rot_cm, v_rel};
     double *out[] = {pr->p2, pr->jac};
     DP_CALL(DP_SYM(proj3d), in, out);
-    pr->nh = DP_SYM(hull2d)(pr->p2, k, hull_tol, pr->hull);
+    pr->nh = DP_SYM(hull2d_outline)(pr->p2, k, hull_tol, pr->hull, pr->kept, &pr->nk);
     if (pr->nh == DPCBF_HULL2D_NONFINITE) return DPCBF_DP3D_NONFINITE;
     if (pr->nh < 3) return DPCBF_DP3D_HULL_DEGENERATE;
-    if (pr->nh > NMAX) return DPCBF_DP3D_HULL_TOO_MANY;
-    for (int j = 0; j < pr->nh; ++j) {
-        pr->poly[2 * j] = pr->p2[2 * pr->hull[j]];
-        pr->poly[2 * j + 1] = pr->p2[2 * pr->hull[j] + 1];
-    }
+    if (pr->nk > NMAX) return DPCBF_DP3D_HULL_TOO_MANY;
+    for (int j = 0; j < pr->nk; ++j) DP_SYM(hull2d_vertex)(pr->p2, pr->hull, pr->nh, pr->kept, pr->nk, j, pr->poly + 2 * j);
     return 0;
 }
 
-/* g[c] = sum over hull vertices j of dalpha/dp2_j . d p2_j / d state_c (chain rule, hull fixed). */
+/* Back-propagate g = dalpha/dv through v = intersection of line (P1, P2) with line (P3, P4): with
+ * n = perp(P2 - P1) = J d, v solves n1.v = n1.P1, n2.v = n2.P3; mu = A^-T g (A = [n1^T; n2^T]) and
+ * dalpha = mu1 [J^T(P1 - v).(dP2 - dP1) + n1.dP1] + mu2 [J^T(P3 - v).(dP4 - dP3) + n2.dP3]. */
+static void intersection_vjp(const double *p2, const int ip[4], const double v[2], const double g[2],
+                             double *gp) {
+    const double *p1 = p2 + 2 * ip[0], *pb = p2 + 2 * ip[1], *p3 = p2 + 2 * ip[2], *pd = p2 + 2 * ip[3];
+    double n1[2] = {pb[1] - p1[1], -(pb[0] - p1[0])}, n2[2] = {pd[1] - p3[1], -(pd[0] - p3[0])};
+    double det = n1[0] * n2[1] - n2[0] * n1[1];
+    double mu[2] = {(n2[1] * g[0] - n2[0] * g[1]) / det, (-n1[1] * g[0] + n1[0] * g[1]) / det};
+    const double *base[2] = {p1, p3}, *nn[2] = {n1, n2};
+    for (int l = 0; l < 2; ++l) {
+        double w[2] = {base[l][0] - v[0], base[l][1] - v[1]};
+        double jw[2] = {-w[1], w[0]}; /* J^T w */
+        int a = ip[2 * l], b = ip[2 * l + 1];
+        gp[2 * a] += mu[l] * (nn[l][0] - jw[0]);
+        gp[2 * a + 1] += mu[l] * (nn[l][1] - jw[1]);
+        gp[2 * b] += mu[l] * jw[0];
+        gp[2 * b + 1] += mu[l] * jw[1];
+    }
+}
+
+/* g[c] = sum over projected points k of dalpha/dp2_k . d p2_k / d state_c (chain rule, hull and outline fixed);
+ * dalpha/dp2_k collects the outline vertices that are hull points and those that are line intersections. */
 static void chain(const Projected *pr, const double *gpoly, double g[9]) {
+    double gp[2 * KMAX];
+    memset(gp, 0, sizeof gp);
+    int m = pr->nh, nk = pr->nk;
+    for (int j = 0; j < nk; ++j) {
+        int k0 = pr->kept[(j + nk - 1) % nk], k1 = pr->kept[j];
+        if ((k0 + 1) % m == k1) {
+            gp[2 * pr->hull[k1]] += gpoly[2 * j];
+            gp[2 * pr->hull[k1] + 1] += gpoly[2 * j + 1];
+        } else {
+            int ip[4] = {pr->hull[k0], pr->hull[(k0 + 1) % m], pr->hull[k1], pr->hull[(k1 + 1) % m]};
+            intersection_vjp(pr->p2, ip, pr->poly + 2 * j, gpoly + 2 * j, gp);
+        }
+    }
     for (int c = 0; c < 9; ++c) {
         const double *col = pr->jac + c * 2 * KMAX;
         double s = 0;
-        for (int j = 0; j < pr->nh; ++j) {
+        for (int j = 0; j < m; ++j) {
             int k = pr->hull[j];
-            s += gpoly[2 * j] * col[2 * k] + gpoly[2 * j + 1] * col[2 * k + 1];
+            s += gp[2 * k] * col[2 * k] + gp[2 * k + 1] * col[2 * k + 1];
         }
         g[c] = s;
     }
@@ -71,7 +104,7 @@ static int dp3d_alpha(const double *qa, int ka, const double *ra, const double *
     if (hull_b) memcpy(hull_b, pb.hull, sizeof(int) * pb.nh);
     DP_SYM(ms_result) ms; /* packed doubles: the solver's double[7] */
     double ga[2 * NMAX], gb[2 * NMAX];
-    int st = DP_SYM(min_scaling_pp)(pa.poly, pa.nh, pb.poly, pb.nh, kappa, warm, max_iter, tol, (double *)&ms,
+    int st = DP_SYM(min_scaling_pp)(pa.poly, pa.nk, pb.poly, pb.nk, kappa, warm, max_iter, tol, (double *)&ms,
                                     grad ? ga : NULL, grad ? gb : NULL, NULL, NULL);
     *out = (DP_SYM(dp3d_result)){.alpha = ms.alpha, .z = {ms.z[0], ms.z[1]}, .lam = ms.lam,
                                  .iterations = ms.iterations, .residual = ms.residual, .flags = ms.flags,

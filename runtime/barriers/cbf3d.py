@@ -1,17 +1,21 @@
 """3D directional projection CBF h = α* − α0 (paper eqs. 33–38, 46) for two convex polyhedra.
 
 Kernel: one C call (``<model>_dp3d_call``, ``codegen/csrc/dp3d.c``) projects both vertex sets along
-v_rel = v_B − v_A (eqs. 33–35, generated from ``codegen/projection3d.py``), takes their 2D hulls
-(``hull2d.c``), solves α* of the LSE-padded hulls (eq. 32) and applies the chain rule
-dα*/d(state) = Σ_k (∂α*/∂p'_k)(∂p'_k/∂state) over the hull vertices (eqs. 11, 46).
+v_rel = v_B − v_A (eqs. 33–35, generated from ``codegen/projection3d.py``), takes their exact 2D hulls and
+the outlines that contain them (``hull2d.c``, :mod:`runtime.geometry.hull`: near-degenerate corners are
+merged only by dropping edge half-planes, so the outline never shrinks, and grows by at most
+hull_tol · diagonal), solves α* of the LSE-padded outlines (eq. 32) and applies the chain rule
+dα*/d(state) = Σ_k (∂α*/∂p'_k)(∂p'_k/∂state) over the projected points (eqs. 11, 46; a merged outline
+vertex is a line intersection and depends on four points).
 Distance oracle: d_min and witness points by GJK (:mod:`runtime.geometry.distance3d`) for α0 (eq. 37);
 α̇0 analytic from the witness points or by eq. 38. The speed floor, the trigger, timings,
 gradients="always" and thread safety follow :mod:`runtime.barriers.base`; above the floor with
 ⟨x_rel, v_rel⟩ > 0, α* and h are computed (for monitoring) with zero gradients and ``active`` False.
 
-Hull choice is piecewise constant: the gradients are those of α* with the current hull vertex sets held
-fixed (exact between hull switches, one-sided at a switch, where α* can jump by at most ln(N)/κ; see
-:mod:`runtime.geometry.hull`). The projection frame's branch switch does not affect α* or its gradient.
+Hull choice is piecewise constant: the gradients are those of α* with the current hull vertex sets and
+outline merges held fixed (exact between switches, one-sided at a switch). With the paper's uniform padding
+α* jumps at a vertex-set switch (a new edge of zero length adds a full LogSumExp term, issue 9).
+The projection frame's branch switch does not affect α* or its gradient.
 Head-on approach (projected centroids coincide, Lemma 2's c_A ≠ c_B fails): α* ≤ ln(N)/κ, h < 0, the solver
 takes its dual fallback (~50 Newton iterations); results stay finite and the next solve starts cold.
 Shapes whose outline along some direction has more than n_max vertices are rejected at construction.
@@ -79,7 +83,9 @@ class DirectionalProjectionCbf3D(ProjectionBarrier):
     max_iter, tol : int, float
         α* solver iteration cap (1 … 10,000) and scaled KKT tolerance (> 0).
     hull_tol : float
-        Relative tolerance of the 2D hull (:mod:`runtime.geometry.hull`), > 0.
+        Merge tolerance of the projected outlines (:func:`runtime.geometry.hull.outline`), > 0: edges shorter
+        than hull_tol · diagonal and turns with |sin| ≤ hull_tol are merged by dropping edge half-planes
+        (the outline contains the silhouette and lies within hull_tol · diagonal of it).
     warm_start : bool
         Start each α* solve from the previous solution (z in plane coordinates, λ).
     library : Library, optional

@@ -32,6 +32,9 @@ MAX_INPUT_POINTS = 64
 MAX_COORDINATE = 1e150
 #: Relative tolerance of the facet search (distances against tol · bounding-box diagonal).
 REL_TOL = 1e-9
+#: Facet corner search: on-plane points within this relative cross-product tolerance of a chord are not
+#: corners (coplanarity is only known to REL_TOL, so the exact 2D hull would keep noise as corners).
+HULL_NOISE_TOL = 1e-8
 
 
 @dataclass(frozen=True, eq=False)  # identity semantics: array fields make == ambiguous
@@ -215,7 +218,7 @@ def _facets(p: Array) -> tuple[NDArray[np.intp], list[NDArray[np.intp]], Array, 
         e1 = np.cross(u, [1.0, 0.0, 0.0] if abs(u[0]) < 0.9 else [0.0, 1.0, 0.0])
         e1 /= np.linalg.norm(e1)
         e2 = np.cross(u, e1)  # (e1, e2, u) right-handed: CCW in (e1, e2) is CCW seen from outside
-        corners = hull_indices(p[on] @ np.stack([e1, e2], axis=1))
+        corners = hull_indices(p[on] @ np.stack([e1, e2], axis=1), rel_tol=HULL_NOISE_TOL)
         if corners.size >= 3:
             faces.append(on[corners])
             normals.append(u)
