@@ -129,6 +129,7 @@ STRUCTS: tuple[Struct, ...] = (
         _i("ka", "vertex count of A, 4 <= ka <= K_MAX"),
         _i("kb", "vertex count of B, 4 <= kb <= K_MAX"),
         _i("max_iter", "Newton iteration cap per phase"),
+        _i("padding", "LogSumExp padding: 0 uniform (paper eq. 23), 1 edge-length-weighted"),
     )),
     Struct("distance2d_result", "Exact distance between two convex polygons (world frame).", (
         _d("d_min", "minimum distance [m], 0 when overlapping"),
@@ -215,6 +216,8 @@ STATUSES: tuple[Status, ...] = (
            "and rebuild"),
     Status("DP3D_BAD_ROTATION", -44, "InvalidParameterError",
            "rot_a or rot_b is not a proper rotation matrix to 1e-6 (RR^T = I, det R = +1)"),
+    Status("DP3D_BAD_PADDING", -45, "InvalidParameterError", "3D pipeline: padding must be 0 (uniform) or "
+           "1 (weighted)"),
     Status("HULL2D_BAD_COUNT", -50, "InvalidParameterError", "hull2d: point count outside [1, HULL2D_MAX]"),
     Status("HULL2D_NONFINITE", -51, "NonFiniteInputError", "hull2d: NaN or inf coordinate"),
     Status("HULL2D_BAD_TOL", -52, "InvalidParameterError", "hull2d: rel_tol must be finite and >= 0"),

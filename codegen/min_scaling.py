@@ -10,8 +10,10 @@ in the unknowns (z, λ). Its Jacobian is N = [[M, c], [cᵀ, 0]] of eq. 12 with 
 functions are emitted to C and iterated by the hand-written driver ``csrc/min_scaling.c`` (early exit,
 line search, fallbacks); nothing is unrolled symbolically.
 
-Shape kinds: ``poly`` (θ = vertices (2, n_max), aux = edge mask (n_max)) and ``ell`` (θ = 5 ellipse
-parameters, aux unused). Pairs ``pp``, ``pe`` (A polygon, B ellipse) and ``ee``.
+Shape kinds: ``poly`` (θ = vertices (2, n_max), aux = edge mask (n_max)), ``wpoly`` (the same polygon with
+the edge-length-weighted padding of ``codegen/polygon.py``; its weights depend on θ, and its sensitivities
+include that dependence) and ``ell`` (θ = 5 ellipse parameters, aux unused). Pairs ``pp``, ``pe``
+(A polygon, B ellipse), ``ee`` and ``ww`` (two weighted polygons, the 3D barrier's ``padding="weighted"``).
 """
 
 from __future__ import annotations
@@ -24,7 +26,14 @@ import casadi as cs
 from codegen.config import CodegenConfig
 from codegen.ellipse import N_PARAMS as ELL_PARAMS
 from codegen.ellipse import ellipse_scaling, ellipse_scaling_derivatives
-from codegen.polygon import lse_terms, polygon_scaling, prepare_polygon, prepared_scaling_derivatives
+from codegen.polygon import (
+    edge_log_weights,
+    lse_terms,
+    polygon_scaling,
+    prepare_polygon,
+    prepared_scaling_derivatives,
+    weighted_polygon_scaling,
+)
 
 
 @dataclass(frozen=True)
@@ -59,17 +68,31 @@ def shape_kinds(cfg: CodegenConfig) -> dict[str, ShapeKind]:
         a = cs.horzcat(p[:n], p[n:2 * n])
         return prepared_scaling_derivatives(z, a, p[2 * n:2 * n + 2], p[2 * n + 2:], kappa)
 
+    def wpoly(z: cs.SX, th: cs.SX, aux: cs.SX, kappa: cs.SX) -> cs.SX:
+        return weighted_polygon_scaling(z, cs.reshape(th, 2, n), aux, kappa)
+
+    def wpoly_prep(th: cs.SX, aux: cs.SX) -> cs.SX:
+        v = cs.reshape(th, 2, n)
+        a, c = prepare_polygon(v, aux)
+        return cs.vertcat(a[:, 0], a[:, 1], c, aux, edge_log_weights(v, aux))
+
+    def wpoly_prepared(z: cs.SX, p: cs.SX, kappa: cs.SX) -> tuple[cs.SX, cs.SX, cs.SX]:
+        a = cs.horzcat(p[:n], p[n:2 * n])
+        return prepared_scaling_derivatives(z, a, p[2 * n:2 * n + 2], p[2 * n + 2:3 * n + 2], kappa,
+                                            p[3 * n + 2:])
+
     def ell(z: cs.SX, th: cs.SX, aux: cs.SX, kappa: cs.SX) -> cs.SX:
         return ellipse_scaling(z, th)
 
     return {
         "p": ShapeKind("p", 2 * n, n, 3 * n + 2, poly, poly_prep, poly_prepared),
+        "w": ShapeKind("w", 2 * n, n, 4 * n + 2, wpoly, wpoly_prep, wpoly_prepared),
         "e": ShapeKind("e", ELL_PARAMS, 1, ELL_PARAMS, ell, lambda th, aux: th,
                        lambda z, p, kappa: ellipse_scaling_derivatives(z, p)),
     }
 
 
-PAIRS = ("pp", "pe", "ee")
+PAIRS = ("pp", "pe", "ee", "ww")
 
 
 def _inv_kkt(m: cs.SX, c: cs.SX) -> cs.SX:
@@ -169,29 +192,35 @@ def pair_functions(cfg: CodegenConfig, pair: str) -> list[cs.Function]:
 def _envelope_term(kind: ShapeKind, z: cs.SX, th: cs.SX, aux: cs.SX, kappa: cs.SX, weight: cs.SX) -> cs.SX:
     """weight · ∂F/∂θ for one shape, as (∂P/∂θ)ᵀ (weight · ∂F/∂P) by reverse mode through ``prepare``."""
     prep = kind.prepare(th, aux)
-    if kind.tag != "p":
+    if kind.tag not in ("p", "w"):
         return weight * cs.gradient(kind.scaling(z, th, aux, kappa), th)
-    # Polygon: ∂F/∂a_i = p_i (z − c), ∂F/∂c = −∇F, with softmax weights p_i (eq. 24); mask is constant.
+    # Polygon: ∂F/∂a_i = p_i (z − c), ∂F/∂c = −∇F, with softmax weights p_i (eq. 24); mask is constant;
+    # weighted padding: ∂F/∂(ln w_i) = p_i/κ (the weights' own dependence on θ goes through prepare).
     n = kind.n_aux
     a = cs.horzcat(prep[:n], prep[n:2 * n])
     c = prep[2 * n:2 * n + 2]
     _, g, _ = kind.prepared(z, prep, kappa)
-    pw = cs.vertcat(*lse_terms(z, a, c, aux, kappa)[1])
-    df_dp = cs.vertcat(pw * (z[0] - c[0]), pw * (z[1] - c[1]), -g, cs.DM.zeros(n))
-    return cs.jtimes(prep, th, weight * df_dp, True)
+    log_w = prep[3 * n + 2:] if kind.tag == "w" else None
+    pw = cs.vertcat(*lse_terms(z, a, c, aux, kappa, log_w)[1])
+    parts = [pw * (z[0] - c[0]), pw * (z[1] - c[1]), -g, cs.DM.zeros(n)]
+    if log_w is not None:
+        parts.append(pw / kappa)
+    return cs.jtimes(prep, th, weight * cs.vertcat(*parts), True)
 
 
-def prep_function(cfg: CodegenConfig) -> cs.Function:
-    """``<model>_poly_prep(theta, mask) -> P``: a polygon's per-solve constants (half-planes, centroid)."""
-    kind = shape_kinds(cfg)["p"]
+def prep_function(cfg: CodegenConfig, tag: str = "p") -> cs.Function:
+    """``<model>_poly_prep(theta, mask) -> P``: a polygon's per-solve constants (half-planes, centroid);
+    ``<model>_wpoly_prep`` (tag "w") adds the weighted padding's ln w_i."""
+    kind = shape_kinds(cfg)[tag]
     th = cs.SX.sym("theta", kind.n_theta)
     aux = cs.SX.sym("mask", kind.n_aux)
-    return cs.Function(cfg.name("poly_prep"), [th, aux], [kind.prepare(th, aux)], ["theta", "mask"], ["prep"])
+    name = cfg.name("poly_prep" if tag == "p" else "wpoly_prep")
+    return cs.Function(name, [th, aux], [kind.prepare(th, aux)], ["theta", "mask"], ["prep"])
 
 
 def functions(cfg: CodegenConfig) -> list[cs.Function]:
     """All minimum-scaling functions emitted to C."""
-    out: list[cs.Function] = [prep_function(cfg)]
+    out: list[cs.Function] = [prep_function(cfg), prep_function(cfg, "w")]
     for pair in PAIRS:
         out += pair_functions(cfg, pair)
     return out

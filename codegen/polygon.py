@@ -1,5 +1,19 @@
 """Symbolic scaling function of a convex polygon (paper section IV, eqs. 14, 16, 19–23).
 
+Two paddings (issue 9, item 2):
+
+- ``uniform`` (the paper's eq. 23): F = (1/κ) ln Σ_i exp(κ s_i), s_i = a_i·(z − c). max ≤ F ≤ max + ln(N)/κ,
+  so the polygon S ⊂ {F ≤ α + ln(N)/κ} (offset δ = ln N/κ, :func:`lse_offset`). An edge of zero length adds
+  a full term: α* jumps where the projected hull gains or loses a vertex.
+- ``weighted``: F_w = (1/κ) ln Σ_i w_i exp(κ s_i), w_i = ℓ_i / Σ_j ℓ_j (ℓ_i the length of edge i). Since
+  Σ w_i = 1, F_w ≤ max_i s_i, so S ⊂ {F_w ≤ α}: containment with δ = 0. A vanishing edge has w_i → 0 and
+  drops out continuously; when a vertex becomes collinear with its neighbours, its two edges have the same
+  line (same a_i) and their weights add up to the merged edge's: F_w is continuous in the vertices through
+  every hull change. Conservatism: F_w ≥ max_i (s_i + ln(w_i)/κ), so {F_w ≤ α} lies inside the polygon
+  whose edge i is pushed out to level α + ln(1/w_i)/κ, and α*_w ≥ α*_polygon − ln(1/w_min)/κ (a bound that
+  only the shortest edges, whose pushed-out lines are cut off by their neighbours', come close to).
+  Convex in z (an LSE of affine functions with constant shifts ln(w_i)/κ); strictly convex as eq. 23.
+
 A polygon is passed as ``n_max`` vertices (a (2, n_max) matrix, CCW) plus an edge mask: the runtime pads a
 polygon of N < n_max vertices by repeating its last vertex, so edges N−1 … n_max−2 are degenerate (mask 0)
 and edge n_max−1 closes the polygon. Degenerate edges add nothing to the area and centroid sums (their cross
@@ -94,11 +108,31 @@ def prepare_polygon(v: cs.SX, mask: cs.SX) -> tuple[cs.SX, cs.SX]:
     return cs.vertcat(*rows), c
 
 
-def lse_terms(z: cs.SX, a: cs.SX, c: cs.SX, mask: cs.SX, kappa: cs.SX) -> tuple[cs.SX, list[cs.SX]]:
+def edge_log_weights(v: cs.SX, mask: cs.SX) -> cs.SX:
+    """ln w_i, w_i = ℓ_i / Σ_j mask_j ℓ_j of the weighted padding (module docstring); 0 for masked edges.
+
+    Masked edges have zero length; the (1 − mask) terms keep sqrt and log away from 0 there (their value is
+    multiplied by mask, and their derivative would otherwise be NaN). Real edges have ℓ_i > 1e-9 · diagonal
+    (the solver's ``check_polygon``), so ln w_i ≥ ln(1e-9/N) and no term underflows.
+    """
+    n = v.shape[1]
+    lengths = []
+    for i in range(n):
+        j = _next(i, n)
+        dx, dy = v[0, j] - v[0, i], v[1, j] - v[1, i]
+        lengths.append(mask[i] * cs.sqrt(dx * dx + dy * dy + (1 - mask[i])))
+    total = sum(lengths[1:], lengths[0])
+    return cs.vertcat(*[mask[i] * cs.log((lengths[i] + (1 - mask[i])) / total) for i in range(n)])
+
+
+def lse_terms(
+    z: cs.SX, a: cs.SX, c: cs.SX, mask: cs.SX, kappa: cs.SX, log_w: cs.SX | None = None
+) -> tuple[cs.SX, list[cs.SX]]:
     """F of eq. 23 from prepared half-planes, in the overflow-free form, and the softmax weights p_i.
 
-    F(z) = m + (1/κ) ln Σ_i mask_i exp(κ (s_i − m)), s_i = a_i·(z − c), m = max_i s_i (masked edges are set
-    far below the max, which is ≥ 0 for a bounded polygon containing c); p_i = ∂F/∂s_i.
+    F(z) = m + (1/κ) ln Σ_i mask_i exp(κ (s_i − m) + ln w_i), s_i = a_i·(z − c), m = max_i s_i (masked edges
+    are set far below the max, which is ≥ 0 for a bounded polygon containing c); p_i = ∂F/∂s_i. ``log_w``
+    None: the paper's uniform padding (ln w_i = 0); else the weighted padding's ln w_i.
     """
     n = a.shape[0]
     s = []
@@ -106,7 +140,10 @@ def lse_terms(z: cs.SX, a: cs.SX, c: cs.SX, mask: cs.SX, kappa: cs.SX) -> tuple[
         s_i = a[i, 0] * (z[0] - c[0]) + a[i, 1] * (z[1] - c[1])
         s.append(mask[i] * s_i + (1 - mask[i]) * _MASKED_VALUE)
     m = cs.mmax(cs.vertcat(*s))
-    e = [mask[i] * cs.exp(kappa * (s[i] - m)) for i in range(n)]
+    if log_w is None:
+        e = [mask[i] * cs.exp(kappa * (s[i] - m)) for i in range(n)]
+    else:
+        e = [mask[i] * cs.exp(kappa * (s[i] - m) + log_w[i]) for i in range(n)]
     total = sum(e[1:], e[0])
     return m + cs.log(total) / kappa, [ei / total for ei in e]
 
@@ -117,7 +154,7 @@ def prepared_scaling(z: cs.SX, a: cs.SX, c: cs.SX, mask: cs.SX, kappa: cs.SX) ->
 
 
 def prepared_scaling_derivatives(
-    z: cs.SX, a: cs.SX, c: cs.SX, mask: cs.SX, kappa: cs.SX
+    z: cs.SX, a: cs.SX, c: cs.SX, mask: cs.SX, kappa: cs.SX, log_w: cs.SX | None = None
 ) -> tuple[cs.SX, cs.SX, cs.SX]:
     """F, ∇F and ∇²F of eq. 23 written out (eq. 24), cheaper than AD for the per-iteration KKT terms.
 
@@ -125,7 +162,7 @@ def prepared_scaling_derivatives(
     ∇²F = κ (Σ p_i a_i a_iᵀ − ∇F ∇Fᵀ), positive definite by Theorem 2.
     """
     n = a.shape[0]
-    f, p = lse_terms(z, a, c, mask, kappa)
+    f, p = lse_terms(z, a, c, mask, kappa, log_w)
     gx = sum((p[i] * a[i, 0] for i in range(1, n)), p[0] * a[0, 0])
     gy = sum((p[i] * a[i, 1] for i in range(1, n)), p[0] * a[0, 1])
     hxx = sum((p[i] * a[i, 0] * a[i, 0] for i in range(1, n)), p[0] * a[0, 0] * a[0, 0]) - gx * gx
@@ -152,11 +189,22 @@ def polygon_scaling(z: cs.SX, v: cs.SX, mask: cs.SX, kappa: cs.SX) -> cs.SX:
     return prepared_scaling(z, a, c, mask, kappa)
 
 
-def lse_offset(n_edges: int, kappa: float) -> float:
-    """Offset δ = ln(N)/κ of eq. 22 so that the polygon S ⊂ S_s* = {F_Ss ≤ α + δ}.
+def weighted_polygon_scaling(z: cs.SX, v: cs.SX, mask: cs.SX, kappa: cs.SX) -> cs.SX:
+    """Edge-length-weighted LogSumExp scaling function F_w(z) (module docstring), about the centroid."""
+    a, c = prepare_polygon(v, mask)
+    return lse_terms(z, a, c, mask, kappa, edge_log_weights(v, mask))[0]
 
-    LSE ≥ max gives S_s ⊂ S; LSE ≤ max + ln(N)/κ gives S ⊂ {F_Ss ≤ 1 + ln(N)/κ}. The paper leaves δ loose.
+
+PADDINGS = ("uniform", "weighted")
+
+
+def lse_offset(n_edges: int, kappa: float, padding: str = "uniform") -> float:
+    """Offset δ so that the polygon S ⊂ S_s* = {F_Ss ≤ α + δ}: ln(N)/κ (eq. 22) uniform, 0 weighted.
+
+    Uniform: LSE ≥ max gives S_s ⊂ S; LSE ≤ max + ln(N)/κ gives S ⊂ {F_Ss ≤ 1 + ln(N)/κ}. Weighted: the
+    weights sum to 1, so LSE_w ≤ max and S ⊂ {F_w ≤ 1}. The paper leaves δ loose.
     """
-    if n_edges < 3 or kappa <= 0:
-        raise ValueError(f"need n_edges >= 3 and kappa > 0, got {n_edges}, {kappa}")
-    return math.log(n_edges) / kappa
+    if n_edges < 3 or kappa <= 0 or padding not in PADDINGS:
+        raise ValueError(f"need n_edges >= 3, kappa > 0 and padding in {PADDINGS}, got {n_edges}, {kappa}, "
+                         f"{padding!r}")
+    return 0.0 if padding == "weighted" else math.log(n_edges) / kappa

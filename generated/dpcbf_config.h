@@ -6,5 +6,5 @@
 #define DPCBF_WORK_ARG 11
 #define DPCBF_WORK_RES 6
 #define DPCBF_WORK_IW 0
-#define DPCBF_WORK_W 457
+#define DPCBF_WORK_W 541
 #endif /* DPCBF_CONFIG_H */

@@ -34,6 +34,7 @@ typedef enum {
     DPCBF_DP3D_HULL_DEGENERATE = -42, /* a projected hull has fewer than 3 vertices (flat polytope?) */
     DPCBF_DP3D_HULL_TOO_MANY = -43, /* a projected hull has more vertices than n_max; regenerate with `python -m codegen --n-max N` and rebuild */
     DPCBF_DP3D_BAD_ROTATION = -44, /* rot_a or rot_b is not a proper rotation matrix to 1e-6 (RR^T = I, det R = +1) */
+    DPCBF_DP3D_BAD_PADDING = -45, /* 3D pipeline: padding must be 0 (uniform) or 1 (weighted) */
     DPCBF_HULL2D_BAD_COUNT = -50, /* hull2d: point count outside [1, HULL2D_MAX] */
     DPCBF_HULL2D_NONFINITE = -51, /* hull2d: NaN or inf coordinate */
     DPCBF_HULL2D_BAD_TOL = -52, /* hull2d: rel_tol must be finite and >= 0 */
@@ -112,6 +113,7 @@ typedef struct {
     int ka; /* vertex count of A, 4 <= ka <= K_MAX */
     int kb; /* vertex count of B, 4 <= kb <= K_MAX */
     int max_iter; /* Newton iteration cap per phase */
+    int padding; /* LogSumExp padding: 0 uniform (paper eq. 23), 1 edge-length-weighted */
 } dpcbf_dp3d_args;
 
 /* Exact distance between two convex polygons (world frame). */

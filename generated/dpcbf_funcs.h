@@ -35,6 +35,24 @@ int dpcbf_poly_prep_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_in
 #define dpcbf_poly_prep_SZ_RES 1
 #define dpcbf_poly_prep_SZ_IW 0
 #define dpcbf_poly_prep_SZ_W 0
+int dpcbf_wpoly_prep(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int dpcbf_wpoly_prep_checkout(void);
+void dpcbf_wpoly_prep_release(int mem);
+void dpcbf_wpoly_prep_incref(void);
+void dpcbf_wpoly_prep_decref(void);
+casadi_int dpcbf_wpoly_prep_n_in(void);
+casadi_int dpcbf_wpoly_prep_n_out(void);
+casadi_real dpcbf_wpoly_prep_default_in(casadi_int i);
+const char* dpcbf_wpoly_prep_name_in(casadi_int i);
+const char* dpcbf_wpoly_prep_name_out(casadi_int i);
+const casadi_int* dpcbf_wpoly_prep_sparsity_in(casadi_int i);
+const casadi_int* dpcbf_wpoly_prep_sparsity_out(casadi_int i);
+int dpcbf_wpoly_prep_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int dpcbf_wpoly_prep_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define dpcbf_wpoly_prep_SZ_ARG 2
+#define dpcbf_wpoly_prep_SZ_RES 1
+#define dpcbf_wpoly_prep_SZ_IW 0
+#define dpcbf_wpoly_prep_SZ_W 0
 int dpcbf_pp_merit(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int dpcbf_pp_merit_checkout(void);
 void dpcbf_pp_merit_release(int mem);
@@ -251,6 +269,78 @@ int dpcbf_ee_envelope_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_
 #define dpcbf_ee_envelope_SZ_RES 2
 #define dpcbf_ee_envelope_SZ_IW 0
 #define dpcbf_ee_envelope_SZ_W 0
+int dpcbf_ww_merit(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int dpcbf_ww_merit_checkout(void);
+void dpcbf_ww_merit_release(int mem);
+void dpcbf_ww_merit_incref(void);
+void dpcbf_ww_merit_decref(void);
+casadi_int dpcbf_ww_merit_n_in(void);
+casadi_int dpcbf_ww_merit_n_out(void);
+casadi_real dpcbf_ww_merit_default_in(casadi_int i);
+const char* dpcbf_ww_merit_name_in(casadi_int i);
+const char* dpcbf_ww_merit_name_out(casadi_int i);
+const casadi_int* dpcbf_ww_merit_sparsity_in(casadi_int i);
+const casadi_int* dpcbf_ww_merit_sparsity_out(casadi_int i);
+int dpcbf_ww_merit_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int dpcbf_ww_merit_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define dpcbf_ww_merit_SZ_ARG 4
+#define dpcbf_ww_merit_SZ_RES 2
+#define dpcbf_ww_merit_SZ_IW 0
+#define dpcbf_ww_merit_SZ_W 0
+int dpcbf_ww_kkt(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int dpcbf_ww_kkt_checkout(void);
+void dpcbf_ww_kkt_release(int mem);
+void dpcbf_ww_kkt_incref(void);
+void dpcbf_ww_kkt_decref(void);
+casadi_int dpcbf_ww_kkt_n_in(void);
+casadi_int dpcbf_ww_kkt_n_out(void);
+casadi_real dpcbf_ww_kkt_default_in(casadi_int i);
+const char* dpcbf_ww_kkt_name_in(casadi_int i);
+const char* dpcbf_ww_kkt_name_out(casadi_int i);
+const casadi_int* dpcbf_ww_kkt_sparsity_in(casadi_int i);
+const casadi_int* dpcbf_ww_kkt_sparsity_out(casadi_int i);
+int dpcbf_ww_kkt_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int dpcbf_ww_kkt_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define dpcbf_ww_kkt_SZ_ARG 5
+#define dpcbf_ww_kkt_SZ_RES 6
+#define dpcbf_ww_kkt_SZ_IW 0
+#define dpcbf_ww_kkt_SZ_W 0
+int dpcbf_ww_sens(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int dpcbf_ww_sens_checkout(void);
+void dpcbf_ww_sens_release(int mem);
+void dpcbf_ww_sens_incref(void);
+void dpcbf_ww_sens_decref(void);
+casadi_int dpcbf_ww_sens_n_in(void);
+casadi_int dpcbf_ww_sens_n_out(void);
+casadi_real dpcbf_ww_sens_default_in(casadi_int i);
+const char* dpcbf_ww_sens_name_in(casadi_int i);
+const char* dpcbf_ww_sens_name_out(casadi_int i);
+const casadi_int* dpcbf_ww_sens_sparsity_in(casadi_int i);
+const casadi_int* dpcbf_ww_sens_sparsity_out(casadi_int i);
+int dpcbf_ww_sens_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int dpcbf_ww_sens_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define dpcbf_ww_sens_SZ_ARG 7
+#define dpcbf_ww_sens_SZ_RES 6
+#define dpcbf_ww_sens_SZ_IW 0
+#define dpcbf_ww_sens_SZ_W 0
+int dpcbf_ww_envelope(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int dpcbf_ww_envelope_checkout(void);
+void dpcbf_ww_envelope_release(int mem);
+void dpcbf_ww_envelope_incref(void);
+void dpcbf_ww_envelope_decref(void);
+casadi_int dpcbf_ww_envelope_n_in(void);
+casadi_int dpcbf_ww_envelope_n_out(void);
+casadi_real dpcbf_ww_envelope_default_in(casadi_int i);
+const char* dpcbf_ww_envelope_name_in(casadi_int i);
+const char* dpcbf_ww_envelope_name_out(casadi_int i);
+const casadi_int* dpcbf_ww_envelope_sparsity_in(casadi_int i);
+const casadi_int* dpcbf_ww_envelope_sparsity_out(casadi_int i);
+int dpcbf_ww_envelope_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int dpcbf_ww_envelope_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define dpcbf_ww_envelope_SZ_ARG 7
+#define dpcbf_ww_envelope_SZ_RES 2
+#define dpcbf_ww_envelope_SZ_IW 0
+#define dpcbf_ww_envelope_SZ_W 0
 int dpcbf_seg2d(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int dpcbf_seg2d_checkout(void);
 void dpcbf_seg2d_release(int mem);

@@ -16,6 +16,7 @@
 
 /* Generated functions present in this model. */
 #define DP_HAVE_POLY_PREP 1
+#define DP_HAVE_WPOLY_PREP 1
 #define DP_HAVE_PP_MERIT 1
 #define DP_HAVE_PP_KKT 1
 #define DP_HAVE_PP_SENS 1
@@ -28,6 +29,10 @@
 #define DP_HAVE_EE_KKT 1
 #define DP_HAVE_EE_SENS 1
 #define DP_HAVE_EE_ENVELOPE 1
+#define DP_HAVE_WW_MERIT 1
+#define DP_HAVE_WW_KKT 1
+#define DP_HAVE_WW_SENS 1
+#define DP_HAVE_WW_ENVELOPE 1
 #define DP_HAVE_SEG2D 1
 #define DP_HAVE_PROJ_FRAME 1
 #define DP_HAVE_PROJ3D 1

@@ -121,7 +121,7 @@ def barrier_cases() -> Cases:
           lambda f: DP3(f.box, rt.ConvexPolytope.from_points(OCTAGONAL_PRISM), 20.0, f.schedule))
     for name, v in (("kappa", 0.0), ("kappa", 1e-320), ("kappa", 1e12), ("kappa", math.inf), ("max_iter", 0),
                     ("max_iter", 1.5), ("tol", 0.0), ("hull_tol", math.nan), ("warm_start", 1),
-                    ("v_floor", -1.0), ("library", [])):
+                    ("v_floor", -1.0), ("library", []), ("padding", "exact"), ("padding", 1)):
         c.add(d3, f"{name} = {v!r}", IP, name,
               lambda f, name=name, v=v: DP3(f.box, f.box, **{"kappa": 20.0, "alpha0": f.schedule, name: v}))
 

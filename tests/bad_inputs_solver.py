@@ -102,6 +102,7 @@ def solver_cases() -> Cases:
     c.add("lse_offset", "n_edges = 2", IP, "n_edges", lambda f: rt.lse_offset(2, 20.0))
     c.add("lse_offset", "kappa a string", IP, "kappa", lambda f: rt.lse_offset(4, "20"))
     c.add("lse_offset", "n_edges a string", IP, "n_edges", lambda f: rt.lse_offset("4", 20))
+    c.add("lse_offset", "padding unknown", IP, "padding", lambda f: rt.lse_offset(4, 20.0, "exact"))
     return c
 
 

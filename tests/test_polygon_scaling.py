@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from shapes import random_convex_polygon
 
 from codegen.polygon import lse_offset as sym_lse_offset
-from codegen.polygon import polygon_scaling, signed_area_and_centroid
+from codegen.polygon import polygon_scaling, signed_area_and_centroid, weighted_polygon_scaling
 from runtime.solver.min_scaling import lse_offset
 
 Z = cs.SX.sym("z", 2)
@@ -155,3 +155,68 @@ def test_delta_containment_on_random_polygons() -> None:
             assert 1 - 1e-12 <= val <= 1 + delta + 1e-12
         # the bound is tight at vertices for large κ within a factor: F(vertex) > 1 (LSE > max)
         assert float(f(v[0], vp, m, kappa)[0]) > 1
+
+
+def _weighted_fn(n_max: int) -> cs.Function:
+    v = cs.SX.sym("v", 2, n_max)
+    m = cs.SX.sym("m", n_max)
+    k = cs.SX.sym("k")
+    return cs.Function("Fw", [Z, v, m, k], [weighted_polygon_scaling(Z, v, m, k)])
+
+
+def _gauge(v: np.ndarray, z: np.ndarray) -> tuple[float, float]:
+    """max_i s_i (the polygon's exact scaling function about its centroid) and the smallest edge weight."""
+    area = 0.5 * np.sum(v[:, 0] * np.roll(v[:, 1], -1) - np.roll(v[:, 0], -1) * v[:, 1])
+    cr = v[:, 0] * np.roll(v[:, 1], -1) - np.roll(v[:, 0], -1) * v[:, 1]
+    c = np.array([np.sum((v[:, k] + np.roll(v[:, k], -1)) * cr) for k in (0, 1)]) / (6 * area)
+    e = np.roll(v, -1, axis=0) - v
+    nrm = np.c_[e[:, 1], -e[:, 0]]
+    b = np.einsum("kd,kd->k", nrm, v - c)
+    lengths = np.linalg.norm(e, axis=1)
+    return float(np.max(nrm @ (z - c) / b)), float(lengths.min() / lengths.sum())
+
+
+def test_weighted_padding_bounds() -> None:
+    """max_i s_i + ln(w_min)/κ ≤ F_w ≤ max_i s_i (codegen/polygon.py): containment with δ = 0."""
+    rng = np.random.default_rng(7)
+    f = _weighted_fn(8)
+    for _ in range(200):
+        n = int(rng.integers(3, 9))
+        v = random_convex_polygon(rng, n, float(rng.uniform(0.2, 5)))
+        kappa = float(rng.uniform(2, 300))
+        vp, m = _pad(v, 8)
+        for z in rng.uniform(-6, 6, size=(5, 2)):
+            g, w_min = _gauge(v, z)
+            val = float(f(z, vp, m, kappa)[0])
+            assert g + math.log(w_min) / kappa - 1e-12 <= val <= g + 1e-12 * max(1.0, abs(g))
+
+
+def test_weighted_padding_is_continuous_through_vertex_changes() -> None:
+    """A vertex inserted on an edge (collinear) leaves F_w unchanged, a vertex split into two by an edge of
+    length ε changes it by O(ε); the uniform padding jumps by about ln((N+1)/N)/κ in both cases."""
+    rng = np.random.default_rng(8)
+    fw, fu = _weighted_fn(8), _scaling_fn(8)
+    for _ in range(50):
+        v = random_convex_polygon(rng, 5)
+        kappa = float(rng.uniform(20, 200))
+        t = float(rng.uniform(0.2, 0.8))
+        on_edge = np.insert(v, 1, (1 - t) * v[0] + t * v[1], axis=0)
+        z = rng.uniform(-2, 2, 2)
+        a = float(fw(z, *_pad(v, 8), kappa)[0])
+        assert abs(a - float(fw(z, *_pad(on_edge, 8), kappa)[0])) <= 1e-12 * max(1.0, abs(a))
+        mid = 0.5 * (v[0] + v[1])  # on the split edge, where its term is the largest: the uniform LSE jumps
+        jump = float(fu(mid, *_pad(on_edge, 8), kappa)[0]) - float(fu(mid, *_pad(v, 8), kappa)[0])
+        assert jump > 0.1 / kappa
+        # cut corner 2 by an edge of length ~ε (a vertex becomes two, as at a face-parallel direction)
+        t1, t2 = v[2] - v[1], v[3] - v[2]
+        for eps in (1e-4, 1e-6, 1e-8):
+            cut = np.insert(v, 3, v[2] + eps * t2 / np.linalg.norm(t2), axis=0)
+            cut[2] = v[2] - eps * t1 / np.linalg.norm(t1)
+            a, b = float(fw(z, *_pad(v, 8), kappa)[0]), float(fw(z, *_pad(cut, 8), kappa)[0])
+            assert abs(a - b) <= 1e3 * eps
+
+
+@pytest.mark.parametrize("offset", [lse_offset, sym_lse_offset], ids=["runtime", "codegen"])
+def test_lse_offset_of_the_weighted_padding_is_zero(offset) -> None:
+    assert offset(6, 100.0, "weighted") == 0.0
+    assert offset(6, 100.0, "uniform") == offset(6, 100.0) == math.log(6) / 100.0

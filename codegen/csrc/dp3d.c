@@ -90,7 +90,7 @@ static void chain(const Projected *pr, const double *gpoly, double g[9]) {
 static int dp3d_alpha(const double *qa, int ka, const double *ra, const double *rot_a,
                       const double *qb, int kb, const double *rb, const double *rot_b,
                       const double *v_rel, double kappa, const double *warm, int max_iter, double tol,
-                      double hull_tol, DP_SYM(dp3d_result) *out, double *grad, int *hull_a, int *hull_b) {
+                      double hull_tol, int padding, DP_SYM(dp3d_result) *out, double *grad, int *hull_a, int *hull_b) {
     if (ka < 4 || ka > KMAX || kb < 4 || kb > KMAX) return DPCBF_DP3D_BAD_COUNT;
     if (!dp_all_finite(ra, 3) || !dp_all_finite(rb, 3) || !dp_all_finite(rot_a, 9) ||
         !dp_all_finite(rot_b, 9) || !dp_all_finite(v_rel, 3) || !dp_all_finite(qa, 3 * ka) ||
@@ -104,7 +104,8 @@ static int dp3d_alpha(const double *qa, int ka, const double *ra, const double *
     if (hull_b) memcpy(hull_b, pb.hull, sizeof(int) * pb.nh);
     DP_SYM(ms_result) ms; /* packed doubles: the solver's double[7] */
     double ga[2 * NMAX], gb[2 * NMAX];
-    int st = DP_SYM(min_scaling_pp)(pa.poly, pa.nk, pb.poly, pb.nk, kappa, warm, max_iter, tol, (double *)&ms,
+    int st = DP_SYM(min_scaling_pp_padded)(pa.poly, pa.nk, pb.poly, pb.nk, kappa, padding, warm, max_iter, tol,
+                                           (double *)&ms,
                                     grad ? ga : NULL, grad ? gb : NULL, NULL, NULL);
     *out = (DP_SYM(dp3d_result)){.alpha = ms.alpha, .z = {ms.z[0], ms.z[1]}, .lam = ms.lam,
                                  .iterations = ms.iterations, .residual = ms.residual, .flags = ms.flags,
@@ -130,9 +131,9 @@ static int dp3d_alpha(const double *qa, int ka, const double *ra, const double *
 static int dp3d_alpha(const double *qa, int ka, const double *ra, const double *rot_a,
                       const double *qb, int kb, const double *rb, const double *rot_b,
                       const double *v_rel, double kappa, const double *warm, int max_iter, double tol,
-                      double hull_tol, DP_SYM(dp3d_result) *out, double *grad, int *hull_a, int *hull_b) {
+                      double hull_tol, int padding, DP_SYM(dp3d_result) *out, double *grad, int *hull_a, int *hull_b) {
     (void)qa; (void)ka; (void)ra; (void)rot_a; (void)qb; (void)kb; (void)rb; (void)rot_b; (void)v_rel;
-    (void)kappa; (void)warm; (void)max_iter; (void)tol; (void)hull_tol; (void)out; (void)grad;
+    (void)kappa; (void)warm; (void)max_iter; (void)tol; (void)hull_tol; (void)padding; (void)out; (void)grad;
     (void)hull_a; (void)hull_b;
     return DPCBF_MISSING;
 }
@@ -157,6 +158,7 @@ int DP_SYM(dp3d_call)(const DP_SYM(dp3d_args) *a) {
     /* !(<=): a NaN deviation is rejected too */
     if (!(rotation_deviation(x + 3) <= ROTATION_TOL) || !(rotation_deviation(x + 15) <= ROTATION_TOL))
         return DPCBF_DP3D_BAD_ROTATION;
+    if (a->padding != DP_PADDING_UNIFORM && a->padding != DP_PADDING_WEIGHTED) return DPCBF_DP3D_BAD_PADDING;
     return dp3d_alpha(a->qa, a->ka, x, x + 3, a->qb, a->kb, x + 12, x + 15, x + 24, a->kappa, a->warm,
-                      a->max_iter, a->tol, a->hull_tol, a->out, a->grad, a->hull_a, a->hull_b);
+                      a->max_iter, a->tol, a->hull_tol, a->padding, a->out, a->grad, a->hull_a, a->hull_b);
 }

@@ -68,9 +68,9 @@ static void unscale_ellipse_sens(double *g, double *dz, double L) {
     if (dz) for (int r = 0; r < 2; ++r) for (int k = 2; k < 5; ++k) dz[5 * r + k] *= L * L * L;
 }
 
-int DP_SYM(min_scaling_pp)(const double *va, int na, const double *vb, int nb, double kappa,
-                           const double *warm, int max_iter, double tol, double *out,
-                           double *grad_a, double *grad_b, double *dz_a, double *dz_b) {
+int DP_SYM(min_scaling_pp_padded)(const double *va, int na, const double *vb, int nb, double kappa,
+                                  int padding, const double *warm, int max_iter, double tol, double *out,
+                                  double *grad_a, double *grad_b, double *dz_a, double *dz_b) {
     if (!(kappa > 0) || !isfinite(kappa)) return DPCBF_BAD_KAPPA;
     DP_SYM(poly) pa, pb;
     int code;
@@ -80,11 +80,15 @@ int DP_SYM(min_scaling_pp)(const double *va, int na, const double *vb, int nb, d
     DP_SYM(shift_poly)(&pa, o); DP_SYM(shift_poly)(&pb, o);
     double L = pow2_above(pair_scale(pa.center, pb.center, pa.radius, pb.radius)), s = 1.0 / L;
     scale_poly(&pa, s); scale_poly(&pb, s);
-    double prepa[DP_NPREP], prepb[DP_NPREP];
-    DP_SYM(poly_constants)(&pa, prepa); DP_SYM(poly_constants)(&pb, prepb);
+    double prepa[DP_NPREP_W], prepb[DP_NPREP_W];
+    int weighted = padding == DP_PADDING_WEIGHTED;
+    DP_SYM(poly_constants)(&pa, weighted, prepa); DP_SYM(poly_constants)(&pb, weighted, prepb);
     Ctx c = {.merit = DP_SYM(pp_merit), .kkt = DP_SYM(pp_kkt), .sens = DP_SYM(pp_sens), .env = DP_SYM(pp_envelope),
              .tha = pa.th, .auxa = pa.mask, .thb = pb.th, .auxb = pb.mask, .kappa = kappa,
              .ell = pair_scale(pa.center, pb.center, pa.radius, pb.radius), .prepa = prepa, .prepb = prepb};
+    if (weighted) { /* the edge-length-weighted LogSumExp (codegen/polygon.py) */
+        c.merit = DP_SYM(ww_merit); c.kkt = DP_SYM(ww_kkt); c.sens = DP_SYM(ww_sens); c.env = DP_SYM(ww_envelope);
+    }
     KktEval e;
     int st = DP_SYM(ms_solve)(&c, pa.center, pb.center, local_warm(warm, o, s, wb), max_iter, tol, out, &e);
     if (st == 0 && (grad_a || grad_b || dz_a || dz_b)) {
@@ -96,6 +100,13 @@ int DP_SYM(min_scaling_pp)(const double *va, int na, const double *vb, int nb, d
     }
     unscale_out(out, o, L);
     return st;
+}
+
+int DP_SYM(min_scaling_pp)(const double *va, int na, const double *vb, int nb, double kappa,
+                           const double *warm, int max_iter, double tol, double *out,
+                           double *grad_a, double *grad_b, double *dz_a, double *dz_b) {
+    return DP_SYM(min_scaling_pp_padded)(va, na, vb, nb, kappa, DP_PADDING_UNIFORM, warm, max_iter, tol, out,
+                                         grad_a, grad_b, dz_a, dz_b);
 }
 
 int DP_SYM(min_scaling_pe)(const double *va, int na, const double *ell_b, double kappa,
@@ -115,7 +126,7 @@ int DP_SYM(min_scaling_pe)(const double *va, int na, const double *ell_b, double
     memcpy(eb, ell_b, sizeof eb);
     scale_ellipse(eb, o, s, cb, &rb);
     double prepa[DP_NPREP];
-    DP_SYM(poly_constants)(&pa, prepa);
+    DP_SYM(poly_constants)(&pa, 0, prepa);
     Ctx c = {.merit = DP_SYM(pe_merit), .kkt = DP_SYM(pe_kkt), .sens = DP_SYM(pe_sens), .env = DP_SYM(pe_envelope),
              .tha = pa.th, .auxa = pa.mask, .thb = eb, .auxb = &ELL_AUX, .kappa = kappa,
              .ell = pair_scale(pa.center, cb, pa.radius, rb), .prepa = prepa, .prepb = eb};

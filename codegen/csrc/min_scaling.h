@@ -19,4 +19,13 @@
 
 #include "common.h"
 
+/* LogSumExp paddings of the polygon scaling function (codegen/polygon.py; dp3d_args.padding). */
+#define DP_PADDING_UNIFORM 0  /* the paper's eq. 23 */
+#define DP_PADDING_WEIGHTED 1 /* edge-length-weighted: w_i = l_i / sum l_j */
+
+/* Internal to the library (dp3d.c): min_scaling_pp with a choice of padding. */
+int DP_SYM(min_scaling_pp_padded)(const double *va, int na, const double *vb, int nb, double kappa,
+                                  int padding, const double *warm, int max_iter, double tol, double *out,
+                                  double *grad_a, double *grad_b, double *dz_a, double *dz_b);
+
 #endif

@@ -113,10 +113,11 @@ void DP_SYM(shift_poly)(DP_SYM(poly) *p, const double o[2]) {
     p->center[0] -= o[0]; p->center[1] -= o[1];
 }
 
-/* The polygon's per-solve constants P = (a_x, a_y, c, mask) from the generated poly_prep. */
-void DP_SYM(poly_constants)(const DP_SYM(poly) *p, double *prep) {
+/* The polygon's per-solve constants P = (a_x, a_y, c, mask) from the generated poly_prep, or with the
+ * weighted padding's ln w appended (wpoly_prep, DP_NPREP_W doubles). */
+void DP_SYM(poly_constants)(const DP_SYM(poly) *p, int weighted, double *prep) {
     const double *in[] = {p->th, p->mask};
     double *out[] = {prep};
-    DP_CALL(DP_SYM(poly_prep), in, out);
+    DP_CALL(weighted ? DP_SYM(wpoly_prep) : DP_SYM(poly_prep), in, out);
 }
 

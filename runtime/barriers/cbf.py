@@ -34,8 +34,10 @@ class DirectionalProjectionCbf:
     tau : float
         Decay τ [1/m] of α0 = exp(−τ·d_min) + δ (eq. 37).
     delta : float, optional
-        Offset δ. Default: 0 in 2D (the segments are exact); ln(n_max)/κ in 3D, the LSE containment offset
-        for the largest hull the library accepts, so that α* > 1 + δ certifies disjoint bodies.
+        Offset δ. Default: 0 in 2D (the segments are exact); in 3D the containment offset of the padding
+        (:func:`runtime.solver.min_scaling.lse_offset`), so that α* > 1 + δ certifies disjoint bodies:
+        ln(n_max)/κ for ``padding="uniform"`` (the largest hull the library accepts), 0 for
+        ``padding="weighted"``.
     alpha0 : float, optional
         A constant α0 instead of eq. 37.
     **options
@@ -65,7 +67,8 @@ class DirectionalProjectionCbf:
 
             check_names("3D", options, DirectionalProjectionCbf3D.OPTIONS)
             lib = library_arg(options.get("library"))
-            d = lse_offset(lib.n_max, kappa) if delta is None else delta  # eq. 22 for the largest hull
+            padding = options.get("padding", "uniform")  # its offset: eq. 22 for the largest hull, or 0
+            d = lse_offset(lib.n_max, kappa, padding) if delta is None else delta
             schedule = Alpha0Schedule(tau=tau, delta=d, constant=alpha0)
             pa = shape_a if isinstance(shape_a, ConvexPolytope) else ConvexPolytope.from_points(shape_a)
             pb = shape_b if isinstance(shape_b, ConvexPolytope) else ConvexPolytope.from_points(shape_b)

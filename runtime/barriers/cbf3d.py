@@ -45,7 +45,15 @@ from runtime.barriers.abi import (
 from runtime.barriers.barrier import Alpha0Schedule, CbfEvaluation
 from runtime.barriers.base import ProjectionBarrier, velocity_scale
 from runtime.barriers.native import NativeDriver
-from runtime.barriers.options import DEFAULT_FD_STEP, DEFAULT_V_FLOOR, BarrierOptions, count, flag, positive
+from runtime.barriers.options import (
+    DEFAULT_FD_STEP,
+    DEFAULT_V_FLOOR,
+    BarrierOptions,
+    choice,
+    count,
+    flag,
+    positive,
+)
 from runtime.barriers.state3d import check_omega, check_rotations, state_error
 from runtime.errors import (
     GeneratedCodeStale,
@@ -59,6 +67,7 @@ from runtime.geometry.polytope import ConvexPolytope
 from runtime.native.artifacts import library_arg
 from runtime.native.library import Library
 from runtime.solver.inputs import KAPPA_MAX_BARRIER, KAPPA_MIN
+from runtime.solver.min_scaling import PADDINGS
 
 Array = NDArray[np.float64]
 #: Largest α* iteration cap accepted.
@@ -88,11 +97,16 @@ class DirectionalProjectionCbf3D(ProjectionBarrier):
         (the outline contains the silhouette and lies within hull_tol · diagonal of it).
     warm_start : bool
         Start each α* solve from the previous solution (z in plane coordinates, λ).
+    padding : {"uniform", "weighted"}
+        LogSumExp padding of the projected outlines (``codegen/polygon.py``): ``"uniform"``, the paper's
+        eq. 23 (containment offset ln N/κ; α* jumps where an outline gains or loses a vertex), or
+        ``"weighted"``, weights ℓ_i/Σℓ_j (offset 0, α* continuous through vertex-set changes; see
+        :func:`runtime.solver.min_scaling.lse_offset`).
     library : Library, optional
         Defaults to :func:`runtime.native.library.load_library`.
     """
 
-    OPTIONS = (*ProjectionBarrier.OPTIONS, "max_iter", "tol", "hull_tol", "warm_start", "library")
+    OPTIONS = (*ProjectionBarrier.OPTIONS, "max_iter", "tol", "hull_tol", "warm_start", "padding", "library")
 
     def __init__(
         self,
@@ -107,6 +121,7 @@ class DirectionalProjectionCbf3D(ProjectionBarrier):
         tol: float = 1e-11,
         hull_tol: float = DEFAULT_REL_TOL,
         warm_start: bool = True,
+        padding: str = "uniform",
         record_timings: bool = False,
         library: Library | None = None,
         gradients: str = "when_active",
@@ -120,6 +135,7 @@ class DirectionalProjectionCbf3D(ProjectionBarrier):
                 f"kappa must be <= {KAPPA_MAX_BARRIER:g} (the α* solve cannot resolve a sharper padding)",
                 kappa=kappa)
         self.warm_start = flag("warm_start", warm_start)
+        self.padding = choice("padding", padding, PADDINGS)
         iters, tol_, htol = (
             count("max_iter", max_iter, 1, MAX_ITER_LIMIT),
             positive("tol", tol),
@@ -157,6 +173,7 @@ class DirectionalProjectionCbf3D(ProjectionBarrier):
         a.out, a.hull_a, a.hull_b = self._out.ctypes.data, self._hull_a.ctypes.data, self._hull_b.ctypes.data
         a.kappa, a.tol, a.hull_tol = self.kappa, tol, hull_tol
         a.ka, a.kb, a.max_iter = self._qa.shape[0], self._qb.shape[0], max_iter
+        a.padding = PADDINGS.index(self.padding)
         self._warm_ptr = self._out.ctypes.data + self._out.itemsize  # (z_x, z_y, λ) of the last solve
         self._grad_ptr = self._grad.ctypes.data
 

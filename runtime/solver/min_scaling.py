@@ -52,20 +52,29 @@ from runtime.solver.result import (
 
 __all__ = [
     "FLAG_BOUNDARY", "FLAG_COLD_RESTART", "FLAG_DUAL_FALLBACK", "FLAG_WARM", "STATUS_NAMES",
-    "MinScaling", "MinScalingBatch", "MinScalingSolver", "lse_offset", "min_scaling",
+    "PADDINGS", "MinScaling", "MinScalingBatch", "MinScalingSolver", "lse_offset", "min_scaling",
 ]
 _AB = {"A": "verts_a", "B": "verts_b"}
 
 
-def lse_offset(n_edges: int, kappa: float) -> float:
-    """Containment offset δ = ln(N)/κ (eq. 22): polygon S ⊂ {F_Ss ≤ α + δ} at α = 1.
+#: LogSumExp paddings of the polygon scaling function (``codegen/polygon.py``): the paper's eq. 23, and the
+#: edge-length-weighted one (3D barrier option ``padding``), in the C code order (dp3d_args.padding).
+PADDINGS = ("uniform", "weighted")
 
-    LSE ≥ max gives S_s ⊂ S; LSE ≤ max + ln(N)/κ gives S ⊂ S_s*. So α* > 1 + δ of the padded shapes
-    certifies that the polygons themselves are disjoint.
+
+def lse_offset(n_edges: int, kappa: float, padding: str = "uniform") -> float:
+    """Containment offset δ of the padding: polygon S ⊂ {F_Ss ≤ α + δ} at α = 1.
+
+    ``"uniform"`` (eq. 22): δ = ln(N)/κ; LSE ≥ max gives S_s ⊂ S, LSE ≤ max + ln(N)/κ gives S ⊂ S_s*.
+    ``"weighted"`` (weights ℓ_i/Σℓ_j summing to 1): LSE_w ≤ max gives S ⊂ {F_w ≤ 1}, so δ = 0.
+    Either way α* > 1 + δ of the padded shapes certifies that the polygons themselves are disjoint.
     """
     if isinstance(n_edges, bool) or not isinstance(n_edges, Integral) or n_edges < 3:
         raise InvalidParameterError("n_edges must be an integer >= 3", n_edges=n_edges)
-    return math.log(n_edges) / check_kappa(kappa)
+    kappa_ = check_kappa(kappa)
+    if not isinstance(padding, str) or padding not in PADDINGS:
+        raise InvalidParameterError(f"padding must be one of {PADDINGS}", padding=padding)
+    return 0.0 if padding == "weighted" else math.log(n_edges) / kappa_
 
 
 class MinScalingSolver:
