@@ -186,6 +186,21 @@ def test_delta_default_is_the_lse_offset_of_a_hexagon(tmp_path) -> None:
         Alpha0Schedule(tau=0.3, delta=0.0)
 
 
+def test_weighted_padding_needs_no_offset_and_reaches_the_barrier(tmp_path) -> None:
+    """cbf.padding "weighted": the default δ is its containment offset 0, and the controller's barrier uses
+    it; an unknown padding is a ScenarioError naming the field."""
+    from runtime.robots.franka import FrankaModel
+    from sims.franka.controller import Controller
+
+    sc = franka.load_scenario(_edited(franka.DEFAULT_SCENARIO, tmp_path,
+                                      {"cbf.delta": None, "cbf.padding": "weighted"}))
+    assert sc.cbf.padding == "weighted" and sc.alpha0 == Alpha0Schedule(tau=10.0, delta=0.0)
+    assert Controller(sc, FrankaModel()).barrier.barrier.padding == "weighted"
+    assert franka.load_scenario().cbf.padding == "uniform"  # the paper's, shipped
+    with pytest.raises(ScenarioError, match="padding"):
+        franka.load_scenario(_edited(franka.DEFAULT_SCENARIO, tmp_path, {"cbf.padding": "exact"}))
+
+
 def test_headon_latched_is_headon_plus_the_trigger(tmp_path) -> None:
     variant = json.loads(HEADON_LATCHED.read_text())
     assert variant["extends"] == "headon.json"

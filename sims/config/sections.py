@@ -16,7 +16,7 @@ from runtime.barriers.barrier import Alpha0Schedule
 from runtime.barriers.cbf2d import DEFAULT_SMOOTHING
 from runtime.barriers.trigger import TRIGGERS
 from runtime.geometry.hull import DEFAULT_REL_TOL
-from runtime.solver.min_scaling import lse_offset
+from runtime.solver.min_scaling import PADDINGS, lse_offset
 from sims.config.files import merge, read_scenario
 from sims.config.validate import ScenarioError, Vector, build, choice, number, vector
 
@@ -108,21 +108,25 @@ class SpatialCbfConfig(CbfConfig):
     kappa : float
         LogSumExp sharpness κ of the projected polygons (eq. 23) [1/m after normalisation], > 0.
     hull_tol : float
-        Relative tolerance of the projected 2D hulls (``runtime.geometry.hull``), > 0.
+        Merge tolerance of the projected outlines (``runtime.geometry.hull.outline``), > 0.
+    padding : {"uniform", "weighted"}
+        LogSumExp padding of the projected outlines (``runtime.barriers.cbf3d``): the paper's eq. 23, or
+        edge-length-weighted (containment offset 0, α* continuous through outline vertex changes).
     h_margin : float
         Tightening ε ≥ 0 of the CBF-QP row: the condition of eq. 41 is imposed on h − ε (deviation).
     """
 
     kappa: float = number(gt=0.0)
     hull_tol: float = number(DEFAULT_REL_TOL, gt=0.0)
+    padding: str = choice(PADDINGS, default="uniform")
     h_margin: float = number(0.0, ge=0.0)
 
     def alpha0(self, n_vertices: int) -> Alpha0Schedule:
-        """α0 schedule of eq. 37; δ defaults to lse_offset(n_vertices, κ) = ln(N)/κ (eq. 22).
+        """α0 schedule of eq. 37; δ defaults to lse_offset(n_vertices, κ, padding): ln(N)/κ (eq. 22), or 0.
 
         ``n_vertices`` is the vertex count of the largest projected hull (6 for a box).
         """
-        return self._schedule(lse_offset(n_vertices, self.kappa))
+        return self._schedule(lse_offset(n_vertices, self.kappa, self.padding))
 
 
 @dataclass(frozen=True, kw_only=True)

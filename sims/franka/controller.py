@@ -98,7 +98,7 @@ class Controller:
         self.cube = ConvexPolytope.box(*sc.obstacle.size)
         cbf = DirectionalProjectionCbf3D(
             self.block, self.cube, sc.cbf.kappa, sc.alpha0, v_floor=sc.cbf.v_floor,
-            alpha0_rate=sc.cbf.alpha0_rate, hull_tol=sc.cbf.hull_tol,
+            alpha0_rate=sc.cbf.alpha0_rate, hull_tol=sc.cbf.hull_tol, padding=sc.cbf.padding,
             gradients=sc.gradients,  # "always" when latched: the latch imposes h where eq. 36 is off
         )
         tr, qp = sc.trigger, sc.qp
