@@ -1,17 +1,21 @@
 """3D directional projection CBF h = α* − α0 (paper eqs. 33–38, 46) for two convex polyhedra.
 
 Kernel: one C call (``<model>_dp3d_call``, ``codegen/csrc/dp3d.c``) projects both vertex sets along
-v_rel = v_B − v_A (eqs. 33–35, generated from ``codegen/projection3d.py``), takes their 2D hulls
-(``hull2d.c``), solves α* of the LSE-padded hulls (eq. 32) and applies the chain rule
-dα*/d(state) = Σ_k (∂α*/∂p'_k)(∂p'_k/∂state) over the hull vertices (eqs. 11, 46).
+v_rel = v_B − v_A (eqs. 33–35, generated from ``codegen/projection3d.py``), takes their exact 2D hulls and
+the outlines that contain them (``hull2d.c``, :mod:`runtime.geometry.hull`: near-degenerate corners are
+merged only by dropping edge half-planes, so the outline never shrinks, and grows by at most
+hull_tol · diagonal), solves α* of the LSE-padded outlines (eq. 32) and applies the chain rule
+dα*/d(state) = Σ_k (∂α*/∂p'_k)(∂p'_k/∂state) over the projected points (eqs. 11, 46; a merged outline
+vertex is a line intersection and depends on four points).
 Distance oracle: d_min and witness points by GJK (:mod:`runtime.geometry.distance3d`) for α0 (eq. 37);
 α̇0 analytic from the witness points or by eq. 38. The speed floor, the trigger, timings,
 gradients="always" and thread safety follow :mod:`runtime.barriers.base`; above the floor with
 ⟨x_rel, v_rel⟩ > 0, α* and h are computed (for monitoring) with zero gradients and ``active`` False.
 
-Hull choice is piecewise constant: the gradients are those of α* with the current hull vertex sets held
-fixed (exact between hull switches, one-sided at a switch, where α* can jump by at most ln(N)/κ; see
-:mod:`runtime.geometry.hull`). The projection frame's branch switch does not affect α* or its gradient.
+Hull choice is piecewise constant: the gradients are those of α* with the current hull vertex sets and
+outline merges held fixed (exact between switches, one-sided at a switch). With the paper's uniform padding
+α* jumps at a vertex-set switch (a new edge of zero length adds a full LogSumExp term, issue 9).
+The projection frame's branch switch does not affect α* or its gradient.
 Head-on approach (projected centroids coincide, Lemma 2's c_A ≠ c_B fails): α* ≤ ln(N)/κ, h < 0, the solver
 takes its dual fallback (~50 Newton iterations); results stay finite and the next solve starts cold.
 Shapes whose outline along some direction has more than n_max vertices are rejected at construction.
@@ -41,7 +45,15 @@ from runtime.barriers.abi import (
 from runtime.barriers.barrier import Alpha0Schedule, CbfEvaluation
 from runtime.barriers.base import ProjectionBarrier, velocity_scale
 from runtime.barriers.native import NativeDriver
-from runtime.barriers.options import DEFAULT_FD_STEP, DEFAULT_V_FLOOR, BarrierOptions, count, flag, positive
+from runtime.barriers.options import (
+    DEFAULT_FD_STEP,
+    DEFAULT_V_FLOOR,
+    BarrierOptions,
+    choice,
+    count,
+    flag,
+    positive,
+)
 from runtime.barriers.state3d import check_omega, check_rotations, state_error
 from runtime.errors import (
     GeneratedCodeStale,
@@ -55,6 +67,7 @@ from runtime.geometry.polytope import ConvexPolytope
 from runtime.native.artifacts import library_arg
 from runtime.native.library import Library
 from runtime.solver.inputs import KAPPA_MAX_BARRIER, KAPPA_MIN
+from runtime.solver.min_scaling import PADDINGS
 
 Array = NDArray[np.float64]
 #: Largest α* iteration cap accepted.
@@ -79,14 +92,21 @@ class DirectionalProjectionCbf3D(ProjectionBarrier):
     max_iter, tol : int, float
         α* solver iteration cap (1 … 10,000) and scaled KKT tolerance (> 0).
     hull_tol : float
-        Relative tolerance of the 2D hull (:mod:`runtime.geometry.hull`), > 0.
+        Merge tolerance of the projected outlines (:func:`runtime.geometry.hull.outline`), > 0: edges shorter
+        than hull_tol · diagonal and turns with |sin| ≤ hull_tol are merged by dropping edge half-planes
+        (the outline contains the silhouette and lies within hull_tol · diagonal of it).
     warm_start : bool
         Start each α* solve from the previous solution (z in plane coordinates, λ).
+    padding : {"uniform", "weighted"}
+        LogSumExp padding of the projected outlines (``codegen/polygon.py``): ``"uniform"``, the paper's
+        eq. 23 (containment offset ln N/κ; α* jumps where an outline gains or loses a vertex), or
+        ``"weighted"``, weights ℓ_i/Σℓ_j (offset 0, α* continuous through vertex-set changes; see
+        :func:`runtime.solver.min_scaling.lse_offset`).
     library : Library, optional
         Defaults to :func:`runtime.native.library.load_library`.
     """
 
-    OPTIONS = (*ProjectionBarrier.OPTIONS, "max_iter", "tol", "hull_tol", "warm_start", "library")
+    OPTIONS = (*ProjectionBarrier.OPTIONS, "max_iter", "tol", "hull_tol", "warm_start", "padding", "library")
 
     def __init__(
         self,
@@ -101,6 +121,7 @@ class DirectionalProjectionCbf3D(ProjectionBarrier):
         tol: float = 1e-11,
         hull_tol: float = DEFAULT_REL_TOL,
         warm_start: bool = True,
+        padding: str = "uniform",
         record_timings: bool = False,
         library: Library | None = None,
         gradients: str = "when_active",
@@ -114,6 +135,7 @@ class DirectionalProjectionCbf3D(ProjectionBarrier):
                 f"kappa must be <= {KAPPA_MAX_BARRIER:g} (the α* solve cannot resolve a sharper padding)",
                 kappa=kappa)
         self.warm_start = flag("warm_start", warm_start)
+        self.padding = choice("padding", padding, PADDINGS)
         iters, tol_, htol = (
             count("max_iter", max_iter, 1, MAX_ITER_LIMIT),
             positive("tol", tol),
@@ -151,6 +173,7 @@ class DirectionalProjectionCbf3D(ProjectionBarrier):
         a.out, a.hull_a, a.hull_b = self._out.ctypes.data, self._hull_a.ctypes.data, self._hull_b.ctypes.data
         a.kappa, a.tol, a.hull_tol = self.kappa, tol, hull_tol
         a.ka, a.kb, a.max_iter = self._qa.shape[0], self._qb.shape[0], max_iter
+        a.padding = PADDINGS.index(self.padding)
         self._warm_ptr = self._out.ctypes.data + self._out.itemsize  # (z_x, z_y, λ) of the last solve
         self._grad_ptr = self._grad.ctypes.data
 
