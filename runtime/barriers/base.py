@@ -92,7 +92,8 @@ class ProjectionBarrier:
         ga.__dict__.update(position=grad[pa], orientation=grad[oa], velocity=grad[va])
         gb.__dict__.update(position=grad[pb], orientation=grad[ob], velocity=grad[vb])
         ev.__dict__.update(h=alpha - alpha0, alpha=alpha, alpha0=alpha0, alpha0_dot=alpha0_dot, d_min=d_min,
-                           active=active, grad_a=ga, grad_b=gb, timings=timings)
+                           active=active, grad_a=ga, grad_b=gb, timings=timings, alpha0_dot_omega_a=0.0,
+                           omega_a=0.0)
         return ev
 
     def _below_floor(
