@@ -100,6 +100,11 @@ def _cbf_rows(res: dict[str, Any]) -> list[list[str]]:
                      f"{t.get('p99', 0):.3g}", f"wall {ctl['wall_time_s']:.2f} s, barrier p50 "
                      f"{ctl['timing_us']['barrier'].get('p50', 0):.3g} µs, QP p50 "
                      f"{ctl['timing_us']['qp'].get('p50', 0):.3g} µs"])
+    if "shipped" in ctl:
+        t, shipped = ctl["shipped"]["timing_us"]["total"], ctl["shipped"]
+        rows.append(["controller step, shipped settings (latch + certified backup)", f"{t.get('p50', 0):.3g}",
+                     f"{t.get('p99', 0):.3g}", f"wall {shipped['wall_time_s']:.2f} s; gatekeeper steps "
+                     f"{shipped['guard']}"])
     for key, label in (("cbf2d", "2D CBF"), ("cbf3d", "3D CBF"), ("controller", "controller")):
         blk = res.get(key) or {}
         if "error" in blk:

@@ -135,3 +135,20 @@ def test_the_gatekeeper_avoids_a_head_on_obstacle_the_cbf_alone_hits():
     assert sum(on.contact_episodes) == 0 and on.d_min.min() >= 0.05 - 1e-6
     assert on.guard.count(STATUS_BACKUP) + on.guard.count(STATUS_PLAN) > 0
     assert set(off.guard) == {"off"}
+
+
+@pytest.mark.parametrize("kwargs", [{"horizon": 0.001}, {"horizon": math.inf}, {"margin": -0.1},
+                                    {"stride": 0}, {"stride": 1.5}, {"dt": 0.0}])
+def test_bad_gatekeeper_parameters_are_typed_errors(kwargs):
+    from runtime.errors import InvalidParameterError
+    args = {"half": HALF, "dt": DT, "u_min": U_MIN, "u_max": U_MAX, **kwargs}
+    with pytest.raises(InvalidParameterError):
+        Gatekeeper(**args)
+    with pytest.raises(InvalidParameterError, match="contain u = 0"):
+        Gatekeeper(HALF, DT, np.array((0.1, -1.0)), U_MAX)
+
+
+def test_no_obstacle_passes_the_qp_input():
+    gk = Gatekeeper(HALF, DT, U_MIN, U_MAX)
+    u, status = gk.filter(np.array((0.0, 0.0, 0.0, 1.0)), np.array((0.2, 0.4)), [])
+    assert status == STATUS_QP and np.array_equal(u, (0.2, 0.4))

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from runtime.geometry.polygon2d import rectangle
+from sims.config import read_scenario
 from sims.mobile.__main__ import main
 from sims.mobile.bench import bench_controller
 from sims.mobile.bench import main as bench_main
@@ -237,3 +238,20 @@ def test_headon_stress_case_with_the_latched_trigger_is_safe() -> None:
     j_active = r.active[:, 0]
     recovered = r.t[: len(j_active)] >= act["t_start"] + act["recovered_after_s"]
     assert np.all(r.h[j_active & recovered, 0] >= -H_TOL)  # h ≥ 0 wherever imposed after the recovery
+
+
+def test_shipped_settings_on_the_paper_scene() -> None:
+    """scenario.json = paper.json + the latch + the certified backup: no contact, the backup never needed."""
+    sc = load_scenario()
+    assert (sc.trigger.mode, sc.backup.mode) == ("latched", "gatekeeper")
+    shipped, paper = read_scenario(DEFAULT_SCENARIO), read_scenario(PAPER_SCENARIO)
+    for key in ("robot", "task", "obstacles", "cbf", "qp", "dt", "duration"):  # same scene and CBF-QP
+        assert shipped[key] == paper[key], key
+    r = simulate(sc, use_cbf=True)
+    m = compute_metrics(sc, r, scenario_path=str(DEFAULT_SCENARIO))
+    assert not m["collided"] and m["guard"] == {"qp": 3000}
+    assert m["min_distance"]["blue"] == pytest.approx(0.4676, abs=DIST_TOL)
+    assert m["min_distance"]["green"] == pytest.approx(0.1737, abs=DIST_TOL)
+    # The latch re-arms against green with h < 0 (6 activations, min h −0.098): measured, not hidden.
+    assert len(m["obstacles"]["green"]["negative_activations"]) == 6
+    assert m["min_h"]["green"] == pytest.approx(-0.0984, abs=H_REG_TOL)

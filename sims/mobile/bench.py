@@ -44,7 +44,7 @@ def bench_controller(
     res = simulate(sc, use_cbf=True)
     wall = time.perf_counter() - t0
     m = compute_metrics(sc, res, scenario_path=str(scenario))
-    keys = ("steps", "timing_us", "collided", "qp_failures", "statuses", "min_distance", "min_h")
+    keys = ("steps", "timing_us", "collided", "qp_failures", "statuses", "guard", "min_distance", "min_h")
     return {"duration_s": duration, "wall_time_s": wall, **{k: m[k] for k in keys}}
 
 

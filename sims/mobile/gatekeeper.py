@@ -18,11 +18,13 @@ holds and the plan was certified, the robot stays ``margin`` clear for the plan'
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from runtime.barriers.barrier import Array
+from runtime.errors import InvalidParameterError
 from sims.mobile.backup import ObstaclePrediction, clearance, family, policy_inputs, predict, rollout
 
 STATUS_QP = "qp"
@@ -67,8 +69,20 @@ class Gatekeeper:
     counts: dict[str, int] = field(default_factory=lambda: dict.fromkeys(GUARD_STATUSES, 0))
 
     def __post_init__(self) -> None:
+        if not (self.dt > 0 and math.isfinite(self.dt)):
+            raise InvalidParameterError("dt must be a positive finite step [s]", dt=self.dt)
+        if not (self.horizon >= self.dt and math.isfinite(self.horizon)):
+            raise InvalidParameterError("horizon must be finite and at least one step dt [s]",
+                                        horizon=self.horizon, dt=self.dt)
+        if not (self.margin >= 0 and math.isfinite(self.margin)):
+            raise InvalidParameterError("margin must be a finite clearance >= 0 [m]", margin=self.margin)
+        if type(self.stride) is not int or self.stride < 1:
+            raise InvalidParameterError("stride must be a positive integer", stride=self.stride)
+        if not np.all(np.asarray(self.u_min) < 0) or not np.all(np.asarray(self.u_max) > 0):
+            raise InvalidParameterError("the input box must contain u = 0 strictly (braking and holding)",
+                                        u_min=list(self.u_min), u_max=list(self.u_max))
         self.n = int(round(self.horizon / self.dt))
-        self.checked = np.arange(self.stride, self.n + 1, self.stride)
+        self.checked = np.unique(np.r_[np.arange(self.stride, self.n + 1, self.stride), self.n])
         self.policies = family(float(min(-self.u_min[0], self.u_max[0])))
         self.plan: Array | None = None  # (r, 2) inputs still to apply, first = next step
         self.preferred = 0  # policy of the last certified plan, tried first
@@ -96,6 +110,10 @@ class Gatekeeper:
 
     def filter(self, s: Array, u_qp: Array, obstacles: list[ObstacleNow]) -> tuple[Array, str]:
         """The input to apply at state s = (x, y, θ, v) and its status (module docstring)."""
+        if not obstacles:
+            self.plan = None
+            self.counts[STATUS_QP] += 1
+            return np.asarray(u_qp, dtype=float).copy(), STATUS_QP
         order = np.r_[self.preferred, np.delete(np.arange(len(self.policies)), self.preferred)]
         quick = order[:2] if self.preferred != 0 else order[:1]
         pred = predict(np.array([o.position for o in obstacles]), np.array([o.heading for o in obstacles]),
