@@ -184,6 +184,40 @@ class BackupConfig:
     margin: float = number(0.05, ge=0.0)
 
 
+BARRIER_KINDS = ("dp", "distance_hocbf", "c3bf")
+
+
+@dataclass(frozen=True, kw_only=True)
+class BarrierConfig:
+    """Which barrier the CBF-QP uses (section ``barrier``; issue 11 baselines: ``sims.mobile.baselines``).
+
+    Attributes
+    ----------
+    kind : {"dp", "distance_hocbf", "c3bf"}
+        ``"dp"``: the directional projection CBF of section ``cbf`` (eqs. 36, 42), the default.
+        ``"distance_hocbf"``: distance of covering circles as a second-order HOCBF ψ1 = ḣ + γ1 h
+        (:mod:`runtime.barriers.baselines.distance_hocbf`). ``"c3bf"``: the collision-cone CBF on bounding
+        circles (:mod:`runtime.barriers.baselines.collision_cone`). The baselines ignore ``cbf`` and
+        ``trigger`` (imposed at every step) and the QP's γ is their class-K gain.
+    gamma1 : float
+        γ1 [1/s] of the HOCBF, > 0.
+    circles : int
+        Circles covering each obstacle for ``distance_hocbf`` (≥ 1; the robot keeps its bounding circle).
+    margin : float
+        Clearance [m] added to the circles' radii, ≥ 0.
+    """
+
+    kind: str = choice(BARRIER_KINDS, default="dp")
+    gamma1: float = number(1.0, gt=0.0)
+    circles: int = 1
+    margin: float = number(0.0, ge=0.0)
+
+    def check(self, path: str) -> None:
+        """At least one circle."""
+        if self.circles < 1:
+            raise ScenarioError(f"{path}.circles", "must be >= 1", self.circles)
+
+
 @dataclass(frozen=True, kw_only=True)
 class Scenario(ScenarioBase):
     """Everything one run of Simulation 1 needs (sections of :class:`sims.config.ScenarioBase` and these).
@@ -199,6 +233,8 @@ class Scenario(ScenarioBase):
     qp : MobileQpConfig
     backup : BackupConfig
         Optional; off by default (the paper's CBF-QP alone).
+    barrier : BarrierConfig
+        Optional; the DP-CBF by default, or a baseline of issue 11.
     """
 
     robot: Robot
@@ -207,6 +243,7 @@ class Scenario(ScenarioBase):
     cbf: PlanarCbfConfig
     qp: MobileQpConfig
     backup: BackupConfig = dataclasses.field(default_factory=BackupConfig)
+    barrier: BarrierConfig = dataclasses.field(default_factory=BarrierConfig)
 
     @property
     def alpha0(self) -> Alpha0Schedule:

@@ -21,6 +21,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -35,11 +36,16 @@ from sims.mobile.world import World
 
 STATUS_NOMINAL = "nominal"  # no CBF: clipped u_ref applied
 
-BarrierFactory = Callable[[Scenario, int], "DirectionalProjectionCbf2D | LatchedBarrier"]
+BarrierFactory = Callable[[Scenario, int], Any]  # an object with evaluate() and distance() (runtime.barriers)
 
 
-def default_barrier(sc: Scenario, j: int) -> DirectionalProjectionCbf2D | LatchedBarrier:
-    """DP-CBF between the robot and obstacle j (eq. 36 trigger, or latched: ``runtime.barriers.trigger``)."""
+def default_barrier(sc: Scenario, j: int) -> Any:
+    """DP-CBF between the robot and obstacle j (eq. 36 trigger, or latched: ``runtime.barriers.trigger``),
+    or the baseline named by ``barrier.kind`` (:mod:`sims.mobile.baselines`)."""
+    if sc.barrier.kind != "dp":
+        from sims.mobile.baselines import baseline_barrier
+
+        return baseline_barrier(sc, j)
     cbf = DirectionalProjectionCbf2D(sc.robot.shape, sc.obstacles[j].shape, sc.alpha0, sc.cbf.v_floor,
                                      smoothing=sc.cbf.smoothing, alpha0_rate=sc.cbf.alpha0_rate,
                                      gradients=sc.gradients, couple_heading_rate=sc.cbf.couple_heading_rate)
