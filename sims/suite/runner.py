@@ -106,7 +106,9 @@ def run_suite(seeds: Sequence[int], variants: Sequence[Variant], *, workers: int
               subset: dict[str, int] | None = None, scene_dir: Path | None = None,
               progress: Callable[[int, int], None] | None = None,
               scheduler: str | None = None, skip: Iterable[tuple[int, str]] = (),
-              sink: Callable[[list[dict[str, Any]]], None] | None = None) -> list[dict[str, Any]]:
+              sink: Callable[[list[dict[str, Any]]], None] | None = None,
+              task: Callable[[int, Sequence[Any], str | None], list[dict[str, Any]]] | None = None,
+              ) -> list[dict[str, Any]]:
     """All records, sorted by (seed, variant order).
 
     Parameters
@@ -127,9 +129,13 @@ def run_suite(seeds: Sequence[int], variants: Sequence[Variant], *, workers: int
         Runs already done (e.g. read back from a previous, interrupted run): not repeated, not returned.
     sink : callable, optional
         Called with each seed's records as soon as they arrive (e.g. to append them to a file).
+    task : callable, optional
+        What runs one seed, ``task(seed, variants, scene_dir)`` → records (default :func:`run_seed`); a
+        module-level function, so that Dask workers can import it (used by :mod:`sims.eval`).
     """
     if workers < 0:
         raise InvalidParameterError("workers must be >= 0", workers=workers)
+    run = run_seed if task is None else task
     tasks = _tasks(seeds, variants, subset or {}, frozenset(skip))
     sd = None if scene_dir is None else str(scene_dir)
     if scene_dir is not None:
@@ -137,13 +143,13 @@ def run_suite(seeds: Sequence[int], variants: Sequence[Variant], *, workers: int
     done: list[list[dict[str, Any]]] = []
     if workers == 0 and scheduler is None:
         for s, vs in tasks:
-            done.append(run_seed(s, vs, sd))
+            done.append(run(s, vs, sd))
             if sink:
                 sink(done[-1])
             if progress:
                 progress(len(done), len(tasks))
     else:
-        done = _run_dask(tasks, workers, sd, progress, scheduler, sink)
+        done = _run_dask(tasks, workers, sd, progress, scheduler, sink, run)
     order = {v.name: i for i, v in enumerate(variants)}
     recs = [r for batch in done for r in batch]
     return sorted(recs, key=lambda r: (r["seed"], order.get(r["variant"], 99)))
@@ -151,7 +157,8 @@ def run_suite(seeds: Sequence[int], variants: Sequence[Variant], *, workers: int
 
 def _run_dask(tasks: list[tuple[int, list[Variant]]], workers: int, scene_dir: str | None,
               progress: Callable[[int, int], None] | None, scheduler: str | None,
-              sink: Callable[[list[dict[str, Any]]], None] | None) -> list[list[dict[str, Any]]]:
+              sink: Callable[[list[dict[str, Any]]], None] | None,
+              run: Callable[..., list[dict[str, Any]]] = run_seed) -> list[list[dict[str, Any]]]:
     from dask.distributed import Client, LocalCluster, as_completed
 
     cluster = None
@@ -162,7 +169,7 @@ def _run_dask(tasks: list[tuple[int, list[Variant]]], workers: int, scene_dir: s
     else:
         client = Client(scheduler)  # type: ignore[no-untyped-call]
     try:
-        futs = [client.submit(run_seed, s, vs, scene_dir, key=f"seed-{s}", pure=False) for s, vs in tasks]
+        futs = [client.submit(run, s, vs, scene_dir, key=f"seed-{s}", pure=False) for s, vs in tasks]
         out = []
         for f in as_completed(futs):  # type: ignore[no-untyped-call]
             try:
