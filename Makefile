@@ -14,7 +14,7 @@ FRANKA_SRC := codegen/franka.py runtime/robots/urdf.py codegen/__init__.py codeg
               codegen/registry.py
 OUT    := out
 
-.PHONY: help venv generate generate-core build build-core test test-fast sim bench lint check-generated clean
+.PHONY: help venv generate generate-core build build-core test test-fast sim bench eval eval-quick lint check-generated clean
 .DEFAULT_GOAL := help
 
 help:  ## list targets
@@ -69,6 +69,12 @@ sim: build  ## Simulations 1 and 2 with/without the CBF (+ a stress case): figur
 
 bench: build  ## benchmarks: writes out/bench/bench.json and a table
 	$(PY) -m bench --out $(OUT)/bench
+
+eval: build-core  ## issue 11: DP-CBF vs baselines x velocity noise, 500 random scenes (Dask): out/eval/report.md
+	$(PY) -m sims.eval --out $(OUT)/eval
+
+eval-quick: build-core  ## the CI set of the evaluation (4 scenes, <= 3 min on 2 cores): out/eval-quick/report.md
+	$(PY) -m sims.eval --quick --out $(OUT)/eval-quick
 
 lint: $(STAMP)  ## ruff check, then mypy (strict on runtime/)
 	$(PY) -m ruff check codegen runtime sims tests bench
