@@ -73,7 +73,7 @@ bench: build  ## benchmarks: writes out/bench/bench.json and a table
 eval: build-core  ## issue 11: DP-CBF vs baselines x velocity noise, 500 random scenes (Dask): out/eval/report.md
 	$(PY) -m sims.eval --out $(OUT)/eval
 
-eval-quick: build-core  ## the CI set of the evaluation (4 scenes, <= 3 min on 2 cores): out/eval-quick/report.md
+eval-quick: build-core  ## the CI set of the evaluation (4 scenes, 3 noise levels, <= 3 min on 2 cores): out/eval-quick/report.md
 	$(PY) -m sims.eval --quick --out $(OUT)/eval-quick
 
 lint: $(STAMP)  ## ruff check, then mypy (strict on runtime/)

@@ -21,7 +21,7 @@ from typing import Any
 from sims.eval.methods import DEFAULT_METHODS, QUICK_METHODS
 from sims.eval.noise import LEVELS
 
-QUICK = {"seeds": 4, "methods": ",".join(QUICK_METHODS), "noise": "0,0.1,0.2,bias0.2"}
+QUICK = {"seeds": 4, "methods": ",".join(QUICK_METHODS), "noise": "0,0.2,bias0.2"}
 
 
 def _list(text: str) -> list[str]:
