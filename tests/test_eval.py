@@ -11,7 +11,7 @@ import pytest
 from runtime.errors import InvalidParameterError
 from sims.eval.__main__ import QUICK, main
 from sims.eval.methods import SHIPPED, runs
-from sims.eval.noise import NoisyBarrier, level, noisy_factory
+from sims.eval.noise import VelocityNoise, level, perception
 
 STAT_KEYS = {"collision_rate", "collision_ci95", "unavoidable", "min_distance_p5", "tracking_rms",
              "progress_ratio", "qp_fallback_rate", "negative_activation_runs", "step_us_median",
@@ -55,30 +55,37 @@ def test_runs_and_levels():
         level("0.3")
 
 
-class _Echo:
-    def evaluate(self, *args, **kwargs):
-        return args[5]
-
-    def distance(self):
-        return "d"
-
-
-def test_noisy_barrier_perturbs_only_the_obstacle_velocity():
+def test_velocity_noise_perturbs_the_relative_velocity_per_obstacle():
     va, vb = np.array((1.0, 0.0)), np.array((-1.0, 0.5))
-    args = (np.zeros(2), 0.0, va, np.ones(2), 0.0, vb)
-    biased = NoisyBarrier(_Echo(), 0.0, 0.2, (0,)).evaluate(*args)
+    biased = VelocityNoise(0.0, 0.2, (0,))(0, va, vb)
     assert np.allclose(biased - va, 0.8 * (vb - va))
-    a = NoisyBarrier(_Echo(), 0.1, 0.0, (7, 0, 1))
-    b = NoisyBarrier(_Echo(), 0.1, 0.0, (7, 0, 1))
-    xs = np.array([a.evaluate(*args) for _ in range(2000)])
-    assert np.array_equal(xs[0], b.evaluate(*args))  # seeded
+    a, b = VelocityNoise(0.1, 0.0, (7, 1)), VelocityNoise(0.1, 0.0, (7, 1))
+    xs = np.array([a(0, va, vb) for _ in range(2000)])
+    assert np.array_equal(xs[0], b(0, va, vb))  # seeded
+    assert not np.array_equal(b(1, va, vb), VelocityNoise(0.1, 0.0, (7, 1))(0, va, vb))  # per obstacle
     spread = (xs - vb).std(axis=0)
     assert np.allclose(spread, 0.1 * np.linalg.norm(vb - va), rtol=0.1)
-    assert a.distance() == "d"
-    base = object()
-    assert noisy_factory(base, "0", 3) is base
+    assert perception("0", 3) is None and isinstance(perception("0.2", 3), VelocityNoise)
     with pytest.raises(InvalidParameterError):
-        NoisyBarrier(_Echo(), -0.1, 0.0, (0,))
+        VelocityNoise(-0.1, 0.0, (0,))
+
+
+def test_the_gatekeeper_and_the_barrier_see_the_same_perceived_velocity():
+    from sims.mobile.simulate import simulate
+    from sims.suite.scenes import generate_scene
+
+    seen: list[tuple[int, tuple[float, float]]] = []
+
+    def spy(j, va, vb):
+        out = VelocityNoise(0.0, 0.5, (1,))(j, va, vb)
+        seen.append((j, tuple(out)))
+        return out
+
+    sc = generate_scene(3).scenario({"duration": 0.05})
+    r = simulate(sc, perception=spy)
+    assert len(seen) == 5 * len(sc.obstacles) and len(r.guard) == 5  # once per step and obstacle
+    clean = simulate(sc)
+    assert not np.array_equal(r.h, clean.h)  # the barrier saw the perceived velocities
 
 
 @pytest.mark.slow

@@ -7,12 +7,12 @@ Noise levels (names as in the report):
   relative speed: v_rel' = v_rel + σ |v_rel| ξ with ξ ~ N(0, I₂) drawn afresh at every step;
 * ``"bias0.2"``: a constant bias, the closing speed underestimated by 20 %: v_rel' = (1 − 0.2) v_rel.
 
-The perturbation is applied to the obstacle velocity passed to ``evaluate`` (v_B' = v_A + v_rel'), so the
-barrier value, its gradient and the trigger all see it; the obstacle's true state rates (the drift of B in
-L_f h, eq. 40), the plant and the referee do not. Documented limitation: the certified backup of
-:mod:`sims.mobile.gatekeeper` predicts the obstacles from their true motion, so for the ``*_gk`` methods only
-the CBF-QP's part sees the noise. Seeded per (scene seed, obstacle, level): reproducible and independent
-across obstacles.
+The perturbation is what the controller *perceives* of each obstacle's velocity
+(:data:`sims.mobile.simulate.Perception`: v_B' = v_A + v_rel'), drawn once per step and obstacle and
+used by everything that reads it: the barrier's value, gradient and trigger, and the certified backup's
+prediction (:mod:`sims.mobile.gatekeeper`). The obstacle's true state rates (the drift of B in L_f h,
+eq. 40), the plant and the referee do not see it. Seeded per (scene seed, obstacle, level): reproducible
+and independent across obstacles.
 """
 
 from __future__ import annotations
@@ -37,48 +37,40 @@ def level(name: str) -> tuple[float, float]:
     return LEVELS[name]
 
 
-class NoisyBarrier:
-    """A barrier whose ``evaluate`` sees a perturbed obstacle velocity (module docstring).
+class VelocityNoise:
+    """A perception of the obstacles' velocities with noise (module docstring), one generator per obstacle.
 
     Parameters
     ----------
-    barrier : object
-        Anything with ``evaluate(pos_a, θ_a, vel_a, pos_b, θ_b, vel_b, **kw)`` (positional states).
     sigma, bias : float
         σ ≥ 0 and β ∈ [0, 1) of the module docstring.
     seed : sequence of int
-        Seed of the generator (e.g. (scene seed, obstacle index, level hash)).
+        Seed of the generators (e.g. (scene seed, level hash)); obstacle j draws from (seed…, j).
     """
 
-    def __init__(self, barrier: Any, sigma: float, bias: float, seed: tuple[int, ...]) -> None:
+    def __init__(self, sigma: float, bias: float, seed: tuple[int, ...]) -> None:
         if not (sigma >= 0.0 and 0.0 <= bias < 1.0):
             raise InvalidParameterError("need sigma >= 0 and 0 <= bias < 1", sigma=sigma, bias=bias)
-        self.barrier, self.sigma, self.bias = barrier, float(sigma), float(bias)
-        self._rng = np.random.default_rng(list(seed))
+        self.sigma, self.bias, self.seed = float(sigma), float(bias), tuple(seed)
+        self._rngs: dict[int, np.random.Generator] = {}
 
-    def evaluate(self, *args: Any, **kwargs: Any) -> Any:
-        if len(args) < 6:
-            raise InvalidParameterError("NoisyBarrier.evaluate takes the six states positionally",
-                                        n_positional=len(args))
-        va, vb = np.asarray(args[2], dtype=float), np.asarray(args[5], dtype=float)
+    def __call__(self, j: int, vel_a: Any, vel_b: Any) -> np.ndarray:
+        """The velocity of obstacle j [m/s] as perceived, from A's and B's true velocities (W frame)."""
+        va, vb = np.asarray(vel_a, dtype=float), np.asarray(vel_b, dtype=float)
         rel = (1.0 - self.bias) * (vb - va)
         if self.sigma > 0.0:
-            rel = rel + self.sigma * float(np.hypot(*rel)) * self._rng.standard_normal(2)
-        return self.barrier.evaluate(*args[:5], va + rel, *args[6:], **kwargs)
+            rng = self._rngs.get(j)
+            if rng is None:
+                rng = self._rngs[j] = np.random.default_rng([*self.seed, j])
+            rel = rel + self.sigma * float(np.hypot(*rel)) * rng.standard_normal(2)
+        out: np.ndarray = va + rel
+        return out
 
-    def __getattr__(self, name: str) -> Any:
-        return getattr(self.barrier, name)  # distance(), … of the wrapped barrier
 
-
-def noisy_factory(base: Any, noise: str, seed: int) -> Any:
-    """A ``barrier_factory`` for :func:`sims.mobile.simulate.simulate`: ``base``'s barriers, wrapped in
-    :class:`NoisyBarrier` unless ``noise == "0"``."""
+def perception(noise: str, seed: int) -> VelocityNoise | None:
+    """The ``perception`` argument of :func:`sims.mobile.simulate.simulate` for a level name: None (the
+    true velocities) for ``"0"``."""
     sigma, bias = level(noise)
     if sigma == 0.0 and bias == 0.0:
-        return base
-    tag = zlib.crc32(noise.encode())
-
-    def factory(sc: Any, j: int) -> Any:
-        return NoisyBarrier(base(sc, j), sigma, bias, (seed, j, tag))
-
-    return factory
+        return None
+    return VelocityNoise(sigma, bias, (seed, zlib.crc32(noise.encode())))

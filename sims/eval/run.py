@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from sims.eval.noise import noisy_factory
+from sims.eval.noise import perception
 from sims.suite.runner import _error_record
 
 #: Edges [s] of the step-time histogram: 1 µs … 1 s, 40 bins per decade.
@@ -66,8 +66,8 @@ def eval_record(scene: Any, run: Any, nominal: Any, avoid: dict[str, Any]) -> di
     from sims.suite.record import run_record
 
     sc = scene.scenario(run.overrides)
-    r = simulate(sc, use_cbf=run.use_cbf, barrier_factory=noisy_factory(default_barrier, run.noise,
-                                                                         scene.seed))
+    r = simulate(sc, use_cbf=run.use_cbf, barrier_factory=default_barrier,
+                 perception=perception(run.noise, scene.seed))
     rec = run_record(scene, run.name, sc, r, nominal, avoid)
     exact = exact_min_distances(sc, r)
     rec["min_distance_barrier"] = rec["min_distance"]

@@ -36,6 +36,10 @@ from sims.mobile.world import World
 
 STATUS_NOMINAL = "nominal"  # no CBF: clipped u_ref applied
 
+#: What the controller perceives of obstacle j's velocity [m/s] given the robot's and the obstacle's true
+#: velocities (W frame); None = the truth. Used by the barriers and the gatekeeper alike (sims.eval.noise).
+Perception = Callable[[int, Array, Array], Array]
+
 BarrierFactory = Callable[[Scenario, int], Any]  # an object with evaluate() and distance() (runtime.barriers)
 
 
@@ -119,8 +123,10 @@ def simulate(
     use_cbf: bool = True,
     barrier_factory: BarrierFactory = default_barrier,
     progress: Callable[[int, int], None] | None = None,
+    perception: Perception | None = None,
 ) -> SimResult:
-    """Run the scenario; see the module docstring for the step order."""
+    """Run the scenario; see the module docstring for the step order. ``perception``: the obstacle
+    velocities the controller sees (:data:`Perception`; default the true ones)."""
     wall0 = time.perf_counter()
     n, k, dt = sc.steps, len(sc.obstacles), sc.dt
     barriers = [barrier_factory(sc, j) for j in range(k)]
@@ -160,8 +166,12 @@ def simulate(
     for i in range(n):
         u_ref = sc.task.tracker(s)
         ego = body_state(s)
+        seen = [o.velocity if perception is None else perception(j, ego.velocity, o.velocity)
+                for j, o in enumerate(samples)]
         terms = [
-            ObstacleTerm(barriers[j], samples[j].body_state(), samples[j].rates(),
+            ObstacleTerm(barriers[j], BodyState(position=samples[j].position, orientation=samples[j].heading,
+                                               velocity=seen[j]),
+                         samples[j].rates(),
                          {"heading_rate_a": float(u_prev[0]), "heading_rate_b": samples[j].heading_rate})
             for j in range(k)
         ]
@@ -171,8 +181,8 @@ def simulate(
             u = rec.u
             if gate is not None:
                 t_g = time.perf_counter()
-                now = [ObstacleNow(o.position, o.heading, o.velocity, o.heading_rate, hf)
-                       for o, hf in zip(samples, halves, strict=True)]
+                now = [ObstacleNow(o.position, o.heading, v, o.heading_rate, hf)
+                       for o, v, hf in zip(samples, seen, halves, strict=True)]
                 u, g = gate.filter(s, np.asarray(u, dtype=float), now)
                 guard.append(g)
                 rec_total = rec.total_time + time.perf_counter() - t_g
