@@ -26,8 +26,8 @@ def main(argv: list[str] | None = None) -> int:
         figs = ", ".join(str(p) for p in sorted(m.parent.glob("*.png")))
         print(f"{str(m.parent.relative_to(out)):<28} {str(data.get('collided')):<9} {str(any_body):<9} "
               f"{data.get('collisions', 0):>10} {dmin_v:>14.3f} {any_txt}  {figs}")
-    print("any body: Simulation 2's body referee (every URDF collision body and the block against the cube; "
-          "'collided' is the block alone); n/a where the robot is one body (Simulation 1).")
+    print("any body: Simulation 2's body referee (every URDF collision body and the block against the "
+          "obstacles; there 'collided' is the same verdict); n/a where the robot is one body (Simulation 1).")
     return 0
 
 

@@ -53,8 +53,18 @@ def reference(scenario, model):
     return joint_reference(scenario, model)
 
 
+def block_only(sc):
+    """The pre-issue-15 controller: one barrier (the block), QP margin 0.01 (the regressions below)."""
+    return replace(sc, arm=replace(sc.arm, guard="block"), cbf=replace(sc.cbf, h_margin=0.01))
+
+
 @pytest.fixture(scope="module")
 def with_cbf(scenario, model, reference):
+    return simulate(block_only(scenario), use_cbf=True, model=model, reference=reference)
+
+
+@pytest.fixture(scope="module")
+def whole_arm(scenario, model, reference):
     return simulate(scenario, use_cbf=True, model=model, reference=reference)
 
 
@@ -65,29 +75,30 @@ def without_cbf(scenario, model, reference):
 
 def test_cbf_run_has_no_contact(with_cbf) -> None:
     assert np.all(with_cbf.distance > 0.02)  # referee, every sample [m]
-    assert np.all(with_cbf.d_min > 0.02)  # the barrier's own GJK agrees
-    np.testing.assert_allclose(with_cbf.d_min, with_cbf.distance[:-1], atol=1e-9)
+    assert with_cbf.pairs == ("block/cube",)
+    assert np.all(with_cbf.d_min[:, 0] > 0.02)  # the barrier's own GJK agrees
+    np.testing.assert_allclose(with_cbf.d_min[:, 0], with_cbf.distance[:-1], atol=1e-9)
 
 
 def test_nominal_controller_collides(without_cbf) -> None:
     contact = without_cbf.distance <= 0.0
     assert contact.any() and without_cbf.distance.min() < -0.05
-    assert np.all(without_cbf.d_min[contact[:-1]] == 0.0)
+    assert np.all(without_cbf.d_min[contact[:-1], 0] == 0.0)  # the block pair's GJK agrees
 
 
 def test_h_nonnegative_where_imposed_except_recoveries(scenario, with_cbf) -> None:
     r = with_cbf
-    act = r.active
+    act, h = r.active[:, 0], r.h[:, 0]
     assert act.sum() > 1500
-    rec = recovery_mask(r.h, act)
+    rec = recovery_mask(h, act)
     # Since the exact silhouette hull (issue 9) α* is no longer over-estimated where the old 5 mm tolerance
     # dropped corners, and h dips to −0.040 after the first recovery (the projected barrier's kinks, issue 9
     # item 3, which the QP's linear model does not see): measured, not a guarantee. Issue 15 is the fix.
-    assert r.h[act & ~rec].min() >= H_AFTER_RECOVERY
+    assert h[act & ~rec].min() >= H_AFTER_RECOVERY
     # Two activations start with h < 0 (metrics.json: negative_activations): at the first one the block is
     # still slow and 9 cm from the cube, α0(d) = 0.91 > α* = 0.76; the second follows a release of the latch.
     # Both recover (h ≥ 0 again) within 0.6 s while the constraint stays imposed.
-    neg = activations(r.t[:-1], r.h, act)
+    neg = activations(r.t[:-1], h, act)
     assert len(neg) == 2
     assert neg[0]["t_start"] < 0.2
     for a in neg:
@@ -97,10 +108,10 @@ def test_h_nonnegative_where_imposed_except_recoveries(scenario, with_cbf) -> No
 
 
 def test_cbf_changes_the_wrench_only_where_imposed(with_cbf) -> None:
-    free = ~with_cbf.active & ~with_cbf.fading
+    free = ~with_cbf.active[:, 0] & ~with_cbf.fading
     np.testing.assert_allclose(with_cbf.wrench[free], with_cbf.wrench_ref[free], atol=2e-3)
     moved = np.abs(with_cbf.wrench - with_cbf.wrench_ref).max(axis=1) > 0.1
-    assert moved.sum() > 500 and np.all((with_cbf.active | with_cbf.fading)[moved])
+    assert moved.sum() > 500 and np.all((with_cbf.active[:, 0] | with_cbf.fading)[moved])
     # τ* = Jᵀ F* + N τ reproduces τ where F* = F_ref (eq. 45 with the dynamically consistent projector).
     same = np.abs(with_cbf.wrench - with_cbf.wrench_ref).max(axis=1) == 0.0
     np.testing.assert_allclose(with_cbf.tau[same], with_cbf.tau_nominal[same], atol=1e-9)
@@ -113,8 +124,9 @@ def test_without_cbf_the_arc_is_tracked(without_cbf) -> None:
 
 
 def test_metrics_regression(scenario, with_cbf, without_cbf) -> None:
-    m = compute_metrics(scenario, with_cbf)
-    assert m["collided"] is False and m["qp_failures"] == 0 and m["steps"] == 4000
+    m = compute_metrics(block_only(scenario), with_cbf)
+    assert m["collided_block"] is False and m["qp_failures"] == 0 and m["steps"] == 4000
+    assert m["collided"] is True  # any body: the hand (test_body_referee_finds_the_hand_…)
     assert m["min_distance"]["cube"] == pytest.approx(EXPECTED_CBF["min_distance"], abs=DIST_TOL)
     assert m["collisions"] == 0 and m["min_h"]["cube"] < 0  # the first activation starts below 0
     assert m["tracking_rms"] == pytest.approx(EXPECTED_CBF["tracking_rms"], abs=RMS_TOL)
@@ -135,7 +147,8 @@ def test_metrics_regression(scenario, with_cbf, without_cbf) -> None:
 
 def test_without_the_alpha0_margin_the_block_touches(scenario, model, reference) -> None:
     """δ = ln(6)/κ (eq. 22 offset only) instead of the shipped margin δ = 0.5: the referee sees contact."""
-    sc = replace(scenario, cbf=replace(scenario.cbf, delta=None))  # the default δ = lse_offset(6, κ)
+    sc = block_only(scenario)
+    sc = replace(sc, cbf=replace(sc.cbf, delta=None))  # the default δ = lse_offset(6, κ)
     assert sc.alpha0 == Alpha0Schedule(tau=scenario.alpha0.tau, delta=math.log(6) / scenario.cbf.kappa)
     r = simulate(sc, use_cbf=True, model=model, reference=reference)
     assert r.distance.min() <= 0.0
@@ -230,11 +243,11 @@ def test_cli_writes_figures_and_metrics(tmp_path, capsys) -> None:
     assert m["steps"] == 300 and m["use_cbf"] is True
     assert set(m["timing_us"]) == {"barrier", "qp", "model", "total"}
     out = capsys.readouterr().out
-    assert "collided=False" in out and "collided_any_body=False (in contact: none)" in out
+    assert "collided=False (any body; in contact: none) collided_block=False" in out
     assert m["collided_any_body"] is False and m["bodies_in_contact"] == []
     assert summary_main([str(tmp_path)]) == 0
     row = next(line for line in capsys.readouterr().out.splitlines() if line.startswith("."))
-    assert row.split()[1:3] == ["False", "False"]  # collided (block), any body
+    assert row.split()[1:3] == ["False", "False"]  # collided (any body), any body
 
 
 # --- body referee (issue 15 item 2) -----------------------------------------------------------------------
@@ -283,8 +296,8 @@ def test_body_referee_finds_the_hand_inside_the_cube_under_the_cbf(scenario, wit
     """Measured fact (issue 15): the block stays clear but the hand's collision mesh enters the cube.
 
     A fix of the controller for every body must update this test knowingly."""
-    m = compute_metrics(scenario, with_cbf)
-    assert m["collided"] is False and m["collided_any_body"] is True
+    m = compute_metrics(block_only(scenario), with_cbf)
+    assert m["collided_block"] is False and m["collided_any_body"] is True and m["collided"] is True
     assert "panda_hand" in m["bodies_in_contact"] and BLOCK not in m["bodies_in_contact"]
     hand = m["bodies"]["panda_hand"]
     # Measured: 4.26 cm deep at 1.346 s, in contact 613 samples from 1.109 to 1.721 s.
@@ -312,13 +325,13 @@ def test_body_referee_without_the_cbf(scenario, without_cbf) -> None:
 
 # --- realized CBF condition (issue 9 item 4) --------------------------------------------------------------
 def test_metrics_report_the_realized_cbf_condition(scenario, with_cbf, without_cbf) -> None:
-    c = compute_metrics(scenario, with_cbf)["cbf_condition"]
-    h, act = with_cbf.h, with_cbf.active
+    c = compute_metrics(block_only(scenario), with_cbf)["cbf_condition"]
+    h, act = with_cbf.h[:, 0], with_cbf.active[:, 0]
     finite = np.isfinite(h[:-1]) & np.isfinite(h[1:])
     assert c["imposed_steps"] == int((act[:-1] & finite).sum()) > 1500
     assert 0 <= c["violations"] == c["violations_qp_satisfied"] <= c["imposed_steps"]
     # The QP holds its model, tightened by h_margin: L_f h + L_g h F* + γh ≥ γ ε (OSQP tolerance aside).
-    gamma_eps = scenario.qp.gamma * scenario.cbf.h_margin
+    gamma_eps = scenario.qp.gamma * block_only(scenario).cbf.h_margin
     assert c["min_predicted"] >= gamma_eps - 1e-2
     # Measured (issue 9): the realized motion does not deliver it everywhere. With the old hull tolerance
     # the worst step was the hull switch of t = 0.834 s (α* dropped by 0.094 in one step, realized −94 /s);
@@ -344,11 +357,13 @@ def _synthetic_run(scenario) -> SimResult:
     return SimResult(
         use_cbf=True, t=t, q=z((n + 1, 7)), dq=z((n + 1, 7)), block_pos=z((n + 1, 3)),
         block_rot=np.tile(np.eye(3), (n + 1, 1, 1)), x_ref=z((n + 1, 3)), distance=bodies.of(BLOCK),
-        bodies=bodies, h=np.array([1.0, 0.8, 0.9, 0.9]), alpha=z(n), alpha0=z(n), d_min=z(n),
-        active=np.array([True, True, False, True]), latched=z(n, bool), fading=z(n, bool), tau=z((n, 7)),
-        tau_nominal=z((n, 7)), saturated=z(n, bool), wrench=wrench, wrench_ref=wrench.copy(),
-        status=["optimal"] * n, lf=np.array([0.1, 0.2, 0.0, 0.3]), lg=lg, iterations=z(n, int),
-        violation=z(n), slack=z(n), model_time=z(n), barrier_time=z(n), qp_time=z(n), total_time=z(n),
+        bodies=bodies, obstacle_pos=np.tile(scenario.obstacle.position, (n + 1, 1, 1)), pairs=("block/cube",),
+        h=np.array([[1.0], [0.8], [0.9], [0.9]]), alpha=z((n, 1)), alpha0=z((n, 1)), d_min=z((n, 1)),
+        active=np.array([[True], [True], [False], [True]]), latched=z((n, 1), bool), fading=z(n, bool),
+        tau=z((n, 7)), tau_nominal=z((n, 7)), saturated=z(n, bool), wrench=wrench, wrench_ref=wrench.copy(),
+        status=["optimal"] * n, lf=np.array([[0.1], [0.2], [0.0], [0.3]]), lg=lg[:, None, :],
+        iterations=z(n, int), violation=z(n), model_time=z(n), barrier_time=z(n), qp_time=z(n),
+        total_time=z(n),
         effort_limit=np.ones(7), controller_stats={}, wall_time=0.0, referee_time=0.0)
 
 
@@ -368,5 +383,31 @@ def test_metrics_by_hand_on_a_synthetic_run(scenario) -> None:
     assert (hand["first_contact_time"], hand["last_contact_time"]) == (0.2, 0.3)
     assert hand["max_penetration"] == 0.02 and m["bodies"][BLOCK]["contact_steps"] == 0
     assert m["bodies_in_contact"] == ["panda_hand"] and m["collided_any_body"] is True
-    assert m["collided"] is False and m["closest_body"] == "panda_hand"
+    assert m["collided_block"] is False and m["collided"] is True and m["closest_body"] == "panda_hand"
     assert m["min_distance_any_body"] == -0.02
+
+
+# --- every body guarded (issue 15): the shipped scenario ----------------------------------------------------
+def test_whole_arm_every_body_clear(scenario, whole_arm) -> None:
+    """Shipped settings (arm.guard "all", δ = 0.5, ε = 0.05): no body touches the cube (body referee).
+
+    Measured: block +0.93 cm (closest), left finger +2.86, hand +3.56, link 7 +6.5 cm; 57 relaxed QP steps."""
+    r = whole_arm
+    assert len(r.pairs) == 11 and r.pairs[0] == "block/cube"
+    m = compute_metrics(scenario, r)
+    assert m["collided"] is False and m["collided_any_body"] is False and m["bodies_in_contact"] == []
+    assert np.all(r.bodies.distance > 0.005)
+    assert m["bodies"]["panda_hand"]["min_distance"] > 0.02
+    assert m["min_distance_any_body"] == pytest.approx(0.0093, abs=DIST_TOL)
+    json.dumps(m, allow_nan=False)
+
+
+def test_whole_arm_departures_measured_not_hidden(scenario, whole_arm) -> None:
+    """What the shipped settings do NOT achieve (README table): h < 0 at activations (δ = 0.5 lifts α0) and
+    while imposed, relaxed QP steps (rows of different bodies conflict), tracking error at the end."""
+    m = compute_metrics(scenario, whole_arm)
+    assert m["negative_activations"] and m["min_h"]["cube"] < -0.1  # measured −0.42, 24 activations
+    assert m["negative_h_active_steps"] > 0
+    assert 0 < m["qp_failures"] < 200  # measured 57
+    assert m["final_tracking_error"] > 0.05  # measured 0.13 m: the arm is held away from the goal
+    assert set(m["pairs"]) == set(whole_arm.pairs)

@@ -3,8 +3,8 @@
 Runs Simulation 2 (paper section VI-B) and writes into DIR (default ``out/franka/cbf`` or
 ``out/franka/nocbf``): ``fig5_scene.png`` (arm, block and cube at t = 0 and 1.2 s, top view of the block
 path and of the reference arc), ``fig6_barrier.png`` (h and d_min over time) and ``metrics.json``.
-The summary line gives the block's verdict (``collided``) and the body referee's (``collided_any_body``:
-every URDF collision body, hand and fingers included, and the block).
+The summary line gives the body referee's verdict (``collided``: every URDF collision body, hand and
+fingers included, and the block) and the block's alone (``collided_block``).
 Exit status 0 on a completed run, whatever the outcome; the outcome is in ``metrics.json``.
 """
 
@@ -47,8 +47,9 @@ def main(argv: list[str] | None = None) -> int:
     t = metrics["timing_us"]["total"]
     min_h = metrics["min_h"]["cube"]
     touching = ",".join(metrics["bodies_in_contact"]) or "none"
-    print(f"{'CBF' if use_cbf else 'no CBF'}: collided={metrics['collided']} (block) "
-          f"collided_any_body={metrics['collided_any_body']} (in contact: {touching}) "
+    print(f"{'CBF' if use_cbf else 'no CBF'}: collided={metrics['collided']} "
+          f"(any body; in contact: {touching}) "
+          f"collided_block={metrics['collided_block']} "
           f"min_distance={metrics['min_distance']['cube']:.4f} m (block) "
           f"{metrics['min_distance_any_body']:.4f} m ({metrics['closest_body']}) "
           f"min_h={'n/a' if min_h is None else f'{min_h:.4f}'} tracking_rms={metrics['tracking_rms']:.4f} m "

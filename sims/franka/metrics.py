@@ -2,23 +2,27 @@
 
 Definitions (units in the key names or below):
 
-Per-obstacle values are keyed by the obstacle's name (``cube``), as in Simulation 1 (``sims.summary``).
+Per-obstacle values are keyed by the obstacle's name (``cube``), as in Simulation 1 (``sims.summary``);
+per-pair values by ``body/obstacle``.
 
-* ``collided``: the referee (coal signed distance between the block and the cube, from Pinocchio's forward
-  kinematics) is ≤ 0 at some sample; ``collisions`` counts contact episodes, ``contact_steps``,
-  ``first_contact_time`` [s] and ``max_penetration`` [m] detail them. ``min_distance``: min of that
-  distance over all samples [m].
+* ``collided``: ANY body touches an obstacle (the body referee below: some body's distance ≤ 0 at some
+  sample); ``collided_block`` is the block's own judgement (coal signed distance block–first obstacle from
+  Pinocchio's forward kinematics); ``collisions`` counts the block's contact episodes, ``contact_steps``,
+  ``first_contact_time`` [s] and ``max_penetration`` [m] detail them; ``min_distance``: min of the block's
+  distance [m].
 * ``bodies``: the body referee (:mod:`sims.franka.referee`: coal signed distance from every URDF collision
   body, hand and fingers included, and from the block to the cube, at every sample), per body:
   ``min_distance`` [m] and its time ``t_min_distance`` [s], ``contact_steps`` (samples with distance ≤ 0),
   ``first_contact_time`` / ``last_contact_time`` [s] (None without contact), ``max_penetration`` [m].
   ``bodies_in_contact`` lists the bodies with contact; ``collided_any_body`` is true if that list is not
   empty; ``min_distance_any_body`` [m] and ``closest_body`` name the closest approach of any body.
-  ``collided`` above stays the block's judgement alone (its regressions predate the body referee).
-* ``min_h``: min of h = α* − α0 (eq. 36) over the steps where the constraint is imposed (``active``);
-  ``null`` if never. Not redefined: activations that begin with h < 0 are listed in ``negative_activations``
-  with the time until h ≥ 0 again; ``min_h_after_recovery`` is the min over active steps excluding those
-  recoveries (from activation until h first reaches −H_TOL).
+* ``min_h``: per obstacle, min of h = α* − α0 (eq. 36) over every pair's imposed steps (``null`` if
+  never); ``pairs``: per pair, ``min_h`` (imposed steps), ``active_steps``, ``latched_steps``,
+  ``activations`` and ``h_at_activation_min`` (the lowest h at which one of its activations started).
+  Activations that begin with h < 0 are listed in ``negative_activations`` (with the pair) with the time
+  until h ≥ 0 again; ``min_h_after_recovery`` is the min over imposed steps excluding those recoveries
+  (from activation until h first reaches −H_TOL) — it can read ≥ 0 where an activation never recovered,
+  so ``negative_h_active_steps`` counts every imposed step with h < −H_TOL.
 * ``cbf_condition``: realized (h_{k+1} − h_k)/dt + γ h_k beside the QP's L_f h + L_g h F* + γ h over the
   imposed steps (:mod:`sims.cbf_condition`); h is the barrier itself, without the ``h_margin`` tightening
   ε the QP row uses, so the QP's own guarantee reads predicted ≥ γ ε.
@@ -45,8 +49,6 @@ from sims.franka.referee import BodyDistances
 from sims.franka.scenario import Scenario
 from sims.franka.simulate import SimResult
 from sims.run_metrics import H_TOL, activations, percentiles_us
-
-OBSTACLE = "cube"
 
 
 def recovery_mask(h: np.ndarray, active: np.ndarray) -> np.ndarray:
@@ -80,13 +82,30 @@ def body_metrics(t: np.ndarray, bodies: BodyDistances) -> dict[str, Any]:
             "min_distance_any_body": per[closest]["min_distance"], "closest_body": closest}
 
 
+def pair_metrics(r: SimResult) -> dict[str, Any]:
+    """Per pair: min h while imposed, imposed / latched steps, activations, lowest h at an activation."""
+    out: dict[str, Any] = {}
+    for p, name in enumerate(r.pairs):
+        act, h = r.active[:, p], r.h[:, p]
+        starts = act & ~np.r_[False, act[:-1]]
+        out[name] = {"min_h": float(h[act].min()) if act.any() else None, "active_steps": int(act.sum()),
+                     "latched_steps": int(r.latched[:, p].sum()), "activations": int(starts.sum()),
+                     "h_at_activation_min": float(h[starts].min()) if starts.any() else None}
+    return out
+
+
 def compute_metrics(sc: Scenario, r: SimResult, scenario_path: str = "") -> dict[str, Any]:
     """All metrics of a run (module docstring) as a JSON-ready dict."""
     n = len(r.status)
     err = np.linalg.norm(r.block_pos - r.x_ref, axis=1)
     contact = r.distance <= 0.0
     act = r.active
-    rec = recovery_mask(r.h, act)
+    rec = np.column_stack([recovery_mask(r.h[:, p], act[:, p]) for p in range(act.shape[1])])
+    negative = [{"pair": name, **a} for p, name in enumerate(r.pairs)
+                for a in activations(r.t[:n], r.h[:, p], act[:, p])]
+    names = [o.name for o in sc.obstacle_list]
+    min_h = {o: [float(r.h[act[:, p], p].min()) for p, pn in enumerate(r.pairs)
+                 if pn.endswith(f"/{o}") and act[:, p].any()] for o in names}
     statuses = {s: r.status.count(s) for s in sorted(set(r.status))}
     fails = statuses.get(STATUS_RELAXED, 0) + statuses.get(STATUS_BRAKE, 0)
     ratio = np.abs(r.tau) / r.effort_limit
@@ -97,25 +116,27 @@ def compute_metrics(sc: Scenario, r: SimResult, scenario_path: str = "") -> dict
         "dt": sc.dt,
         "duration": sc.duration,
         "steps": n,
-        "collided": bool(contact.any()),
+        "collided": body["collided_any_body"],
+        "collided_block": bool(contact.any()),
         "collided_any_body": body["collided_any_body"],
         "collisions": int(np.count_nonzero(contact & ~np.r_[False, contact[:-1]])),
         "contact_steps": int(contact.sum()),
         "first_contact_time": float(r.t[int(np.argmax(contact))]) if contact.any() else None,
         "max_penetration": float(max(0.0, -r.distance.min())),
-        "min_distance": {OBSTACLE: float(r.distance.min())},
+        "min_distance": {names[0]: float(r.distance.min())},
         "t_min_distance": float(r.t[int(r.distance.argmin())]),
         "bodies_in_contact": body["bodies_in_contact"],
         "min_distance_any_body": body["min_distance_any_body"],
         "closest_body": body["closest_body"],
         "bodies": body["bodies"],
-        "min_h": {OBSTACLE: float(r.h[act].min()) if act.any() else None},
+        "min_h": {o: (min(v) if v else None) for o, v in min_h.items()},
         "min_h_after_recovery": float(r.h[act & ~rec].min()) if (act & ~rec).any() else None,
-        "active_steps": int(act.sum()),
-        "latched_steps": int(r.latched.sum()),
-        "activations": int(np.count_nonzero(act & ~np.r_[False, act[:-1]])),
+        "pairs": pair_metrics(r),
+        "active_steps": int(act.any(axis=1).sum()),
+        "latched_steps": int(r.latched.any(axis=1).sum()),
+        "activations": int(np.count_nonzero(act & ~np.vstack([np.zeros((1, act.shape[1]), bool), act[:-1]]))),
         "negative_h_active_steps": int((act & (r.h < -H_TOL)).sum()),
-        "negative_activations": activations(r.t[:n], r.h, act),
+        "negative_activations": negative,
         "fading_steps": int(r.fading.sum()),
         "tracking_rms": float(np.sqrt(np.mean(err * err))),
         "max_tracking_error": float(err.max()),

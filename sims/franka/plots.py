@@ -85,24 +85,31 @@ def figure_scene(sc: Scenario, r: SimResult, path: Path, snapshot_time: float = 
 
 
 def figure_barrier(sc: Scenario, r: SimResult, path: Path) -> Path:
-    """Fig. 6 layout (module docstring); returns ``path``."""
+    """Fig. 6 layout (module docstring), one curve per body–obstacle pair that was ever imposed, and (b) the
+    body referee's distance of every body that comes within 0.1 m; returns ``path``."""
     n = len(r.h)
     t = r.t[:n]
-    fig, (a, b) = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
-    h = np.where(r.active, r.h, np.nan)
-    a.plot(t, h, color="tab:blue", lw=1.5, label="h = α* − α0 (imposed)")
-    a.plot(t, np.where(np.isfinite(r.h) & ~r.active, r.h, np.nan), color="tab:blue", lw=0.6, alpha=0.4,
-           label="h (not imposed)")
-    a.plot(t, np.where(np.isfinite(r.alpha), r.alpha, np.nan), color="tab:orange", lw=0.8, label="α*")
-    a.plot(t, r.alpha0, color="tab:gray", lw=0.8, ls="--", label="α0 (eq. 37)")
+    fig, (a, b) = plt.subplots(2, 1, figsize=(9, 8), sharex=True)
+    colors = plt.get_cmap("tab10")
+    for p, name in enumerate(r.pairs):
+        if not r.active[:, p].any():
+            continue
+        c = colors(p % 10)
+        a.plot(t, np.where(r.active[:, p], r.h[:, p], np.nan), color=c, lw=1.2, label=f"h {name} (imposed)")
+        a.plot(t, np.where(np.isfinite(r.h[:, p]) & ~r.active[:, p], r.h[:, p], np.nan), color=c, lw=0.5,
+               alpha=0.4)
     a.axhline(0.0, color="k", lw=0.6)
-    a.set(ylabel="h, α*, α0", title="(a) CBF h", ylim=(-0.6, 1.6))
-    a.legend(fontsize=8, loc="upper right")
+    a.set(ylabel="h = α* − α0", title="(a) CBF h per pair (faint: not imposed)", ylim=(-0.6, 1.6))
+    a.legend(fontsize=7, loc="upper right", ncol=2)
     a.grid(alpha=0.3)
-    b.plot(r.t, r.distance, color="tab:red", lw=1.5, label="d_min (coal referee)")
+    for i, body in enumerate(r.bodies.bodies):
+        d = r.bodies.distance[:, i]
+        if d.min() < 0.1:
+            b.plot(r.t, d, lw=1.2, label=body)
     b.axhline(0.0, color="k", lw=0.6)
-    b.set(xlabel="t [s]", ylabel="d_min [m]", title="(b) minimum distance block–cube")
-    b.legend(fontsize=8)
+    b.set(xlabel="t [s]", ylabel="distance [m]", title="(b) signed distance of each body to the obstacles "
+          "(body referee)")
+    b.legend(fontsize=7, ncol=2)
     b.grid(alpha=0.3)
     fig.tight_layout()
     fig.savefig(path, dpi=110)

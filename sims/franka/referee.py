@@ -129,9 +129,15 @@ class BodyReferee:
         return out
 
     def trajectory(self, q: Array, obstacle_pos: Array, obstacle_rot: Array) -> BodyDistances:
-        """Distances at every sample of q (N, 7) [rad], against a static obstacle pose in W."""
+        """Distances at every sample of q (N, 7) [rad], against an obstacle at ``obstacle_pos`` in W: one
+        position (3,) for a static obstacle, or one per sample (N, 3)."""
         qs = np.asarray(q, dtype=float)
         if qs.ndim != 2:
             raise InvalidParameterError("q must be an (N, 7) array of joint angles", q=str(qs.shape))
-        dist = np.array([self.distances(qk, obstacle_pos, obstacle_rot) for qk in qs])
+        p = np.asarray(obstacle_pos, dtype=float)
+        if p.ndim == 2 and p.shape != (len(qs), 3):
+            raise InvalidParameterError("obstacle_pos must be (3,) or one position per sample (N, 3)",
+                                        obstacle_pos=str(p.shape))
+        ps = p if p.ndim == 2 else [p] * len(qs)
+        dist = np.array([self.distances(qk, pk, obstacle_rot) for qk, pk in zip(qs, ps, strict=True)])
         return BodyDistances(self.bodies, dist.reshape(len(qs), len(self.bodies)))

@@ -16,6 +16,7 @@ default ln(6)/κ the block touches the cube); ``cbf.hull_tol`` = 0.005 drops pro
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,7 +24,17 @@ from pathlib import Path
 import numpy as np
 
 from runtime.barriers.barrier import Alpha0Schedule, Array
-from sims.config import QpConfig, ScenarioBase, SpatialCbfConfig, Vector, number, vector
+from sims.config import (
+    QpConfig,
+    ScenarioBase,
+    ScenarioError,
+    SpatialCbfConfig,
+    Vector,
+    choice,
+    number,
+    vector,
+)
+from sims.config.validate import Bounds
 
 DEFAULT_SCENARIO = Path(__file__).with_name("scenario.json")
 #: Vertices of the largest projection of a box (a hexagon): the N of the default δ = ln(N)/κ (eq. 22).
@@ -56,17 +67,58 @@ class Box:
     size: Vector = vector(3, gt=0.0)
 
 
+def _zero3() -> Vector:
+    z = np.zeros(3)
+    z.flags.writeable = False
+    return z
+
+
 @dataclass(frozen=True, kw_only=True)
 class StaticBox(Box):
-    """The static obstacle (section ``obstacle``): a :class:`Box` at a fixed place.
+    """An obstacle (section ``obstacle``, entries of ``more_obstacles``): a :class:`Box`, axis-aligned in W,
+    at ``position`` + t·``velocity``.
 
     Attributes
     ----------
     position : (3,) array
-        Centre in W [m].
+        Centre in W at t = 0 [m].
+    velocity : (3,) array
+        Constant velocity in W [m/s] (default 0: static).
+    name : str
+        Name in the metrics (unique; default ``cube``).
     """
 
     position: Vector = vector(3)
+    velocity: Vector = dataclasses.field(default_factory=_zero3, metadata={"bounds": Bounds(), "length": 3})
+    name: str = "cube"
+
+
+#: Guarded body sets of section ``arm``: every body with control authority, or the block alone (the paper).
+GUARDS = ("all", "block")
+
+
+@dataclass(frozen=True, kw_only=True)
+class ArmConfig:
+    """Which bodies carry barriers (section ``arm``, issue 15; :mod:`sims.franka.bodies`).
+
+    Attributes
+    ----------
+    guard : {"all", "block"}
+        ``"all"``: the block, the hand, both fingers and links 1–7, each an oriented box around its URDF
+        collision geometry; ``"block"``: the carried block alone (the paper's Simulation 2).
+    prefilter_distance : float
+        A body–obstacle pair is evaluated only while their bounding spheres are at most this far apart
+        [m] (≥ 0).
+    """
+
+    guard: str = choice(GUARDS, default="all")
+    prefilter_distance: float = number(0.2, ge=0.0)
+
+    @property
+    def body_names(self) -> tuple[str, ...]:
+        from sims.franka.bodies import ALL_BODIES, BLOCK
+
+        return ALL_BODIES if self.guard == "all" else (BLOCK,)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -140,10 +192,14 @@ class Scenario(ScenarioBase):
     block : Box
         The grasped block, centred at the TCP, sides along the TCP axes.
     obstacle : StaticBox
-        The cube, axis-aligned in W.
+        The cube, axis-aligned in W (static unless it has a velocity).
+    more_obstacles : tuple of StaticBox, optional
+        Further obstacles, each against every guarded body.
+    arm : ArmConfig
+        The guarded bodies (default: all).
     task : Task
     cbf : SpatialCbfConfig
-        The 3D DP-CBF (eqs. 33–38) between block and cube.
+        The 3D DP-CBF (eqs. 33–38), one per guarded body and obstacle.
     qp : FrankaQpConfig
     """
 
@@ -153,6 +209,20 @@ class Scenario(ScenarioBase):
     task: Task
     cbf: SpatialCbfConfig
     qp: FrankaQpConfig
+    more_obstacles: tuple[StaticBox, ...] | None = None
+    arm: ArmConfig = dataclasses.field(default_factory=ArmConfig)
+
+    @property
+    def obstacle_list(self) -> tuple[StaticBox, ...]:
+        """Every obstacle: ``obstacle`` then ``more_obstacles``."""
+        return (self.obstacle, *(self.more_obstacles or ()))
+
+    def check(self, path: str) -> None:
+        super().check(path)
+        names = [o.name for o in self.obstacle_list]
+        if len(set(names)) != len(names):
+            raise ScenarioError(f"{path}.more_obstacles" if path else "more_obstacles",
+                                "obstacle names must be unique", names)
 
     @property
     def alpha0(self) -> Alpha0Schedule:
