@@ -125,7 +125,8 @@ def test_error_carries_path_and_value(tmp_path) -> None:
     (mobile.load_scenario, {"cbf.gamma": 0.3}, "cbf.gamma"),  # γ lives in qp
     (mobile.load_scenario, {"trigger.release": 0.3}, "trigger.release"),
     (franka.load_scenario, {"cbf.smoothing": 0.001}, "cbf.smoothing"),  # 3D has no eq. 42 smoothing
-    (franka.load_scenario, {"obstacle.velocity": [0, 0, 0]}, "obstacle.velocity"),
+    # obstacle.velocity is a key since issue 15 (a constant velocity, tests/test_franka_bodies.py)
+    (franka.load_scenario, {"obstacle.omega": [0, 0, 0]}, "obstacle.omega"),
 ])
 def test_unknown_keys_are_errors(tmp_path, loader, edit, path) -> None:
     shipped = franka.DEFAULT_SCENARIO if loader is franka.load_scenario else mobile.DEFAULT_SCENARIO
@@ -195,7 +196,7 @@ def test_weighted_padding_needs_no_offset_and_reaches_the_barrier(tmp_path) -> N
     sc = franka.load_scenario(_edited(franka.DEFAULT_SCENARIO, tmp_path,
                                       {"cbf.delta": None, "cbf.padding": "weighted"}))
     assert sc.cbf.padding == "weighted" and sc.alpha0 == Alpha0Schedule(tau=10.0, delta=0.0)
-    assert Controller(sc, FrankaModel()).barrier.barrier.padding == "weighted"
+    assert all(b.barrier.padding == "weighted" for b in Controller(sc, FrankaModel()).barriers)
     assert franka.load_scenario().cbf.padding == "uniform"  # the paper's, shipped
     with pytest.raises(ScenarioError, match="padding"):
         franka.load_scenario(_edited(franka.DEFAULT_SCENARIO, tmp_path, {"cbf.padding": "exact"}))
