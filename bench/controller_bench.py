@@ -1,7 +1,7 @@
 """Per-step time of the full controller (DP-CBF evaluations + CBF-QP) in the mobile-robot scenario.
 
-Runs :func:`sims.mobile.simulate.simulate` on the paper's scenario (``paper.json``) with the CBF, for ``duration`` seconds
-of simulated time, and reports the scenario metrics' own per-step timing percentiles
+Runs :func:`sims.mobile.simulate.simulate` on the paper's scenario (``paper.json``) with the CBF, for
+``duration`` seconds of simulated time, and reports the scenario metrics' own per-step timing percentiles
 (:func:`sims.mobile.metrics.compute_metrics`: controller only, plant and pymunk excluded) and the run's wall
 time (everything: set-up, controller, plant, pymunk, logging).
 """
