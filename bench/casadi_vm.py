@@ -1,9 +1,10 @@
 """The generated α* solver's algorithm run in Python on the uncompiled CasADi SX functions (virtual machine).
 
 What is measured: a line-by-line Python port of ``solve``/``newton``/``cold_start`` of
-``codegen/csrc/min_scaling.c`` (regula-falsi cold start on the centre segment, κ continuation for saturated
-pairs, safeguarded Newton with the full-step test, merit backtracking and the multiplier update after damped
-steps, the residual and Newton-step accuracy tests, warm start with cold restart, envelope gradients), whose
+``codegen/csrc/ms_newton.c`` (the hard-max cold start of ``ms_start.c``; if Newton fails from there, the
+regula-falsi start on the centre segment with κ continuation for saturated pairs; safeguarded Newton with the
+full-step test, merit backtracking and the multiplier update after damped steps, the residual and Newton-step
+accuracy tests, warm start with cold restart, envelope gradients), whose
 every function evaluation calls the CasADi ``Function`` objects ``dpcbf_pp_merit``/``dpcbf_pp_kkt``/
 ``dpcbf_pp_envelope`` of :func:`codegen.min_scaling.pair_functions` (and ``dpcbf_poly_prep`` once per polygon
 and solve, when the per-iteration functions take prepared constants) in CasADi's SX virtual machine. Inputs
@@ -28,8 +29,8 @@ LAM_EPS = 1e-12
 LAM_COLD = 1e-6  # cold-start λ bound (min_scaling.c)
 KA_SMOOTH, KA_STEP = 5e3, 10.0  # κ continuation (min_scaling.c)
 # The solver's flag bits (codegen/contract.py via the manifest); FALLBACK_NOT_PORTED is this port's own bit.
-FLAG_WARM, FLAG_COLD_RESTART, FLAG_NOT_PORTED = (
-    current().flags[k] for k in ("WARM", "COLD_RESTART", "FALLBACK_NOT_PORTED"))
+FLAG_WARM, FLAG_COLD_RESTART, FLAG_NOT_PORTED, FLAG_SEGMENT_RESTART = (
+    current().flags[k] for k in ("WARM", "COLD_RESTART", "FALLBACK_NOT_PORTED", "SEGMENT_RESTART"))
 
 
 @dataclass(slots=True)
@@ -71,6 +72,62 @@ def _finite(*xs: float) -> bool:
     return all(math.isfinite(x) for x in xs)
 
 
+def _hull(theta: np.ndarray, prep: np.ndarray, n_max: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Real vertices relative to the centroid, edge normals a_k (edge k: v_k → v_{k+1}) and the centroid
+    from the padded layout and the prepared constants (``load_hull`` in ``ms_start.c``)."""
+    n = int(np.sum(prep[2 * n_max + 2:] > 0.5))
+    c = prep[2 * n_max:2 * n_max + 2]
+    edges = [k if k < n - 1 else n_max - 1 for k in range(n)]
+    w = theta.reshape(n_max, 2)[:n] - c
+    a = np.column_stack([prep[edges], prep[[n_max + e for e in edges]]])
+    return w, a, c
+
+
+def _best_edge(ea: np.ndarray, wo: np.ndarray, d: np.ndarray) -> tuple[float, int, int]:
+    best, edge, vertex = -math.inf, 0, 0
+    for i, a in enumerate(ea):
+        q, kq = -math.inf, 0
+        for k, w in enumerate(wo):
+            t = -(a[0] * w[0] + a[1] * w[1])
+            if t > q:
+                q, kq = t, k
+        al = (a[0] * d[0] + a[1] * d[1]) / (1.0 + q)
+        if al > best:
+            best, edge, vertex = al, i, kq
+    return best, edge, vertex
+
+
+def _edge_multiplier(a: np.ndarray, u: np.ndarray, v: np.ndarray) -> float:
+    uv = (u[0] - v[0], u[1] - v[1])
+    den = uv[0] * a[1] - uv[1] * a[0]
+    p = -(v[0] * a[1] - v[1] * a[0]) / den if den != 0 else 0.5
+    p = min(max(p, 0.0), 1.0)
+    g = math.hypot(p * u[0] + (1 - p) * v[0], p * u[1] + (1 - p) * v[1])
+    return g / (g + math.hypot(a[0], a[1]))
+
+
+def lp_start(tha: np.ndarray, prepa: np.ndarray, thb: np.ndarray, prepb: np.ndarray,
+             n_max: int) -> tuple[list[float], float] | None:
+    """The hard-max (κ → ∞) cold start of ``ms_start.c``: z at the contact of the scaled polygons and the
+    LP multiplier, or None where it does not apply."""
+    wa, aa, ca = _hull(tha, prepa, n_max)
+    wb, ab, cb = _hull(thb, prepb, n_max)
+    d = (cb[0] - ca[0], cb[1] - ca[1])
+    al_a, ia, ka = _best_edge(aa, wb, d)
+    al_b, ib, kb = _best_edge(ab, wa, (-d[0], -d[1]))
+    al = max(al_a, al_b)
+    if not (al > 0 and math.isfinite(al)):
+        return None
+    if al_a >= al_b:
+        z = [cb[0] + al * wb[ka][0], cb[1] + al * wb[ka][1]]
+        lam = _edge_multiplier(aa[ia], ab[(ka - 1) % len(ab)], ab[ka])
+    else:
+        z = [ca[0] + al * wa[kb][0], ca[1] + al * wa[kb][1]]
+        lam = 1.0 - _edge_multiplier(ab[ib], aa[(kb - 1) % len(aa)], aa[kb])
+    lam = min(max(lam, LAM_COLD), 1 - LAM_COLD) if lam == lam else LAM_COLD
+    return (z, lam) if _finite(*z) else None
+
+
 class CasadiVmSolver:
     """Port of the C driver over CasADi SX functions (see the module docstring)."""
 
@@ -86,10 +143,13 @@ class CasadiVmSolver:
         needs_prep = any(n.startswith("prep_") for fn in (self.merit_fn, self.kkt_fn, self.env_fn)
                          for n in fn.name_in())
         self.prep_fn = ms.prep_function(cfg) if needs_prep else None  # per-solve constants (poly_prep)
+        self._start_prep_fn = ms.prep_function(cfg)  # the hard-max cold start reads the half-planes
         self.n_max, self.max_iter, self.tol = n_max, max_iter, tol
         self.evaluations = 0
         self._fixed: dict[str, list[Any]] = {}
         self._ell = 1.0
+        self._prep: dict[str, np.ndarray] = {}
+        self._pp: Any = None
 
     def _inputs(self, pp: PreparedPair, kappa: float) -> dict[str, Any]:
         """Every named input the pair functions may take, except z and λ."""
@@ -98,6 +158,7 @@ class CasadiVmSolver:
         if self.prep_fn is not None:
             vals["prep_a"] = self.prep_fn(pp.a.theta, pp.a.mask).full().ravel()
             vals["prep_b"] = self.prep_fn(pp.b.theta, pp.b.mask).full().ravel()
+            self._prep = {"a": vals["prep_a"], "b": vals["prep_b"]}
             self.evaluations += 2
         return vals
 
@@ -107,6 +168,14 @@ class CasadiVmSolver:
             names = fn.name_in()
             lead = 2 if len(names) > 1 and names[1] == "lam" else 1
             self._fixed[key] = [vals[n] for n in names[lead:]]
+
+    def _start_prep(self, p: Any) -> np.ndarray:
+        """A polygon's prepared constants for the cold start (those of the solve if it uses them)."""
+        key = "a" if p is self._pp.a else "b"
+        if key in self._prep:
+            return self._prep[key]
+        self.evaluations += 1
+        return np.asarray(self._start_prep_fn(p.theta, p.mask).full()).ravel()
 
     # --- function evaluations (the part that runs in the CasADi VM) --------------------------------------
     def _merit(self, z: tuple[float, float]) -> tuple[float, float]:
@@ -273,6 +342,7 @@ class CasadiVmSolver:
         """α*, z*, λ* and dα*/d vertices; ``warm`` is (z_x, z_y, λ) in the caller's frame."""
         self.evaluations = 0
         pp: PreparedPair = prepare_pair(va, vb, self.n_max)
+        self._pp, self._prep = pp, {}
         self._bind(self._inputs(pp, kappa))
         self._ell = pp.scale
         flags, iters, ok = 0, 0, False
@@ -282,6 +352,13 @@ class CasadiVmSolver:
             iters += it
             if not ok:
                 flags |= FLAG_COLD_RESTART
+        start = None if ok else lp_start(pp.a.theta, self._start_prep(pp.a), pp.b.theta,
+                                         self._start_prep(pp.b), self.n_max)
+        if start is not None:
+            ok, z, lam, it, e = self._newton(*start)
+            iters += it
+            if not ok:
+                flags |= FLAG_SEGMENT_RESTART
         if not ok:
             z, lam = self._cold_start(pp.a.center, pp.b.center)
             z, lam, it = self._continuation(pp, kappa, z, lam)

@@ -226,6 +226,8 @@ FLAGS: tuple[Flag, ...] = (
     Flag("BOUNDARY", 8, "dual fallback ended at a boundary lambda"),
     Flag("FALLBACK_NOT_PORTED", 16, "a reference port (bench/casadi_vm.py) stopped where the C driver takes "
          "its dual fallback; never set by C"),
+    Flag("SEGMENT_RESTART", 32, "polygons: Newton from the hard-max start failed, restarted on the centre "
+         "segment (with kappa continuation)"),
 )
 
 _P, _I, _D = "const double *", "int", "double"

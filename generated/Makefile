@@ -7,14 +7,14 @@ OUT = .
 CFLAGS = -O3 -fPIC -shared -std=c99 -Wall -Wno-unused-variable -fvisibility=hidden -DGCC_HASCLASSVISIBILITY
 LIBS = -lm
 GEN_SRC = dpcbf_contract.c dpcbf_funcs.c dpcbf_meta.c
-DRV_SRC = $(addprefix $(CSRC)/,dp2d.c dp3d.c hull2d.c min_scaling.c ms_newton.c shapes.c)
+DRV_SRC = $(addprefix $(CSRC)/,dp2d.c dp3d.c hull2d.c min_scaling.c ms_newton.c ms_start.c shapes.c)
 
 .PHONY: all clean
 all: $(OUT)/libdpcbf.so
 
 $(OUT)/libdpcbf.so: $(GEN_SRC) $(DRV_SRC) $(wildcard *.h) $(wildcard $(CSRC)/*.h)
 	$(CC) $(CFLAGS) -I. -I$(CSRC) $(GEN_SRC) $(DRV_SRC) -o $@ $(LIBS)
-	printf '{"stamp_version": 1, "library": "%s", "size": %s, "sha256": "%s", "manifest_hash": "91f75b223b694a53b0b9d578746ca7f6ff2c7769efdf4853af27516d4f3cf3df", "compiler": "%s", "cflags": []}\n' libdpcbf.so $$(wc -c < $@) $$(sha256sum $@ | cut -d' ' -f1) "$(CC)" > $@.stamp.json
+	printf '{"stamp_version": 1, "library": "%s", "size": %s, "sha256": "%s", "manifest_hash": "484e4c03714351e74b5f9fc5ecc55afa1505fe50a93b7c0da45a91b18a923ed7", "compiler": "%s", "cflags": []}\n' libdpcbf.so $$(wc -c < $@) $$(sha256sum $@ | cut -d' ' -f1) "$(CC)" > $@.stamp.json
 
 clean:
 	rm -f $(OUT)/libdpcbf.so $(OUT)/libdpcbf.so.stamp.json

@@ -52,6 +52,7 @@ typedef enum {
 #define DPCBF_FLAG_DUAL_FALLBACK 4 /* Newton failed, dual bracketing fallback taken */
 #define DPCBF_FLAG_BOUNDARY 8 /* dual fallback ended at a boundary lambda */
 #define DPCBF_FLAG_FALLBACK_NOT_PORTED 16 /* a reference port (bench/casadi_vm.py) stopped where the C driver takes its dual fallback; never set by C */
+#define DPCBF_FLAG_SEGMENT_RESTART 32 /* polygons: Newton from the hard-max start failed, restarted on the centre segment (with kappa continuation) */
 #endif /* DPCBF_CONTRACT_SHARED */
 
 /* One alpha* solve (paper problem 8); alpha, z, lam contiguous: a warm start may alias z. */

@@ -5,6 +5,12 @@ condition of ``codegen/csrc/min_scaling.c`` inverted) still ends in a correct α
 and the dual fallback, only much later. These pins catch it (issue 13): every fixed pair must converge in
 Newton alone (no dual fallback, no cold restart) within its recorded iteration count plus a small margin.
 The pins are the counts measured when the test was written; lower them when the method improves.
+
+Issue 12 (the hard-max cold start of ``codegen/csrc/ms_start.c``) lowered the polygon pins from 164 to 106 in
+total. Three rose, each an overlapping pair at small κα*, where the LogSumExp of eq. 23 differs from the max
+by up to ln(N)/κ, comparable to α* itself, so the hard-max contact is a less close start than the centre
+segment was: pp3 at κ = 10 (α* = 0.197, κα* = 2.0) from 5 to 8, pp5 at κ = 10 (α* = 0.759) from 3 to 4 and at
+κ = 50 (α* = 0.700) from 4 to 5. The ellipse pins are unchanged (that cold start is unchanged).
 """
 
 from __future__ import annotations
@@ -19,8 +25,8 @@ MARGIN = 2  # iterations a pair may exceed its pin by (roundoff-level changes of
 
 # (kind, seed, κ) → Newton iterations. "pp": tests/shapes.random_pair(default_rng(seed)) at κ = 10 and 50;
 # "pe": a random polygon of size 1 against the ellipse c ∈ [−4, 4]², P = [[2, 0.3], [0.3, 1]] at κ = 15.
-_PP = {0: (4, 4), 1: (11, 9), 2: (4, 9), 3: (5, 6), 4: (7, 8), 5: (3, 4), 6: (4, 6), 7: (5, 5), 8: (13, 14),
-       9: (7, 6), 10: (4, 8), 11: (7, 11)}
+_PP = {0: (3, 3), 1: (5, 5), 2: (4, 4), 3: (8, 5), 4: (5, 5), 5: (4, 5), 6: (3, 3), 7: (4, 4), 8: (6, 6),
+       9: (5, 5), 10: (3, 3), 11: (4, 4)}
 _PE = {0: 4, 1: 5, 2: 3, 3: 5, 4: 3, 5: 3, 6: 4, 7: 4, 8: 6, 9: 3}
 PINNED: dict[tuple[str, int, float], int] = {
     **{("pp", s, k): n for s, ns in _PP.items() for k, n in zip((10.0, 50.0), ns, strict=True)},

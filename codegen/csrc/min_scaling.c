@@ -84,7 +84,8 @@ int DP_SYM(min_scaling_pp)(const double *va, int na, const double *vb, int nb, d
     DP_SYM(poly_constants)(&pa, prepa); DP_SYM(poly_constants)(&pb, prepb);
     Ctx c = {.merit = DP_SYM(pp_merit), .kkt = DP_SYM(pp_kkt), .sens = DP_SYM(pp_sens), .env = DP_SYM(pp_envelope),
              .tha = pa.th, .auxa = pa.mask, .thb = pb.th, .auxb = pb.mask, .kappa = kappa,
-             .ell = pair_scale(pa.center, pb.center, pa.radius, pb.radius), .prepa = prepa, .prepb = prepb};
+             .ell = pair_scale(pa.center, pb.center, pa.radius, pb.radius), .prepa = prepa, .prepb = prepb,
+             .polygons = 1};
     KktEval e;
     int st = DP_SYM(ms_solve)(&c, pa.center, pb.center, local_warm(warm, o, s, wb), max_iter, tol, out, &e);
     if (st == 0 && (grad_a || grad_b || dz_a || dz_b)) {

@@ -16,6 +16,7 @@ typedef struct {
     double kappa;
     double ell; /* length scale of the pair [m], for unit-consistent residuals */
     const double *prepa, *prepb; /* per-solve constants (half-planes, centroid), see poly_prep */
+    int polygons; /* both shapes are polygons (tha/thb padded vertices): the hard-max cold start applies */
 } Ctx;
 
 typedef struct { double fa, fb, ga[2], gb[2], r[3], j[9]; } KktEval;
@@ -28,5 +29,9 @@ int DP_SYM(ms_solve)(Ctx *c, const double ca[2], const double cb[2], const doubl
  * want_dz. */
 void DP_SYM(ms_eval_sens)(Ctx *c, const double *out, double *ga, double *gb, double *dza, double *dzb,
                           int want_dz, int kkt_alpha);
+
+/* Cold start of a polygon pair at the hard-max (κ → ∞) solution, λ in [lam_min, 1 − lam_min] (ms_start.c).
+ * Returns 1, or 0 if it does not apply (coinciding centres, non-finite data). */
+int DP_SYM(ms_lp_start)(const Ctx *c, double z[2], double *lam, double lam_min);
 
 #endif /* DPCBF_MS_CORE_H */

@@ -3,6 +3,10 @@
  * fallback. The entry points and the pair normalisation are in min_scaling.c; min_scaling.h is the interface and codegen/min_scaling.py for the symbolic side.
  *
  * Design (measured in tests and benchmarks, not assumed):
+ *  - Cold start of two polygons at the exact hard-max (κ → ∞) solution with its LP multiplier (ms_start.c):
+ *    the smooth optimum is within O(1/κ) of it, inside the curvature band of the contact (issue 12: started
+ *    elsewhere, Newton sees a piecewise-linear LSE far from the shapes, λ runs to a bound and ~1 % of random
+ *    pairs needed the dual fallback). If Newton fails from there (flag SEGMENT_RESTART), and for ellipses:
  *  - Cold start on the segment between the two centres: F_A − F_B is increasing along it, so a few
  *    regula falsi steps find a point with F_A = F_B (primal feasible for the equality form); λ from the
  *    least-squares fit of λ∇F_A + (1−λ)∇F_B = 0.
@@ -319,6 +323,10 @@ int DP_SYM(ms_solve)(Ctx *c, const double ca[2], const double cb[2], const doubl
         flags |= DPCBF_FLAG_WARM;
         st = newton(c, z, &lam, max_iter, tol, &iters, e, 0);
         if (st != 0) flags |= DPCBF_FLAG_COLD_RESTART;
+    }
+    if (st != 0 && c->polygons && DP_SYM(ms_lp_start)(c, z, &lam, LAM_COLD)) {
+        st = newton(c, z, &lam, max_iter, tol, &iters, e, 0);
+        if (st != 0) flags |= DPCBF_FLAG_SEGMENT_RESTART;
     }
     if (st != 0) {
         double alpha0 = cold_start(c, ca, cb, z, &lam);

@@ -43,6 +43,7 @@ from runtime.solver.result import (
     FLAG_BOUNDARY,
     FLAG_COLD_RESTART,
     FLAG_DUAL_FALLBACK,
+    FLAG_SEGMENT_RESTART,
     FLAG_WARM,
     STATUS_NAMES,
     Array,
@@ -51,8 +52,8 @@ from runtime.solver.result import (
 )
 
 __all__ = [
-    "FLAG_BOUNDARY", "FLAG_COLD_RESTART", "FLAG_DUAL_FALLBACK", "FLAG_WARM", "STATUS_NAMES",
-    "MinScaling", "MinScalingBatch", "MinScalingSolver", "lse_offset", "min_scaling",
+    "FLAG_BOUNDARY", "FLAG_COLD_RESTART", "FLAG_DUAL_FALLBACK", "FLAG_SEGMENT_RESTART", "FLAG_WARM",
+    "STATUS_NAMES", "MinScaling", "MinScalingBatch", "MinScalingSolver", "lse_offset", "min_scaling",
 ]
 _AB = {"A": "verts_a", "B": "verts_b"}
 

@@ -19,8 +19,8 @@ Array = NDArray[np.float64]
 _CONTRACT = current()
 #: Solver status code → name (0 converged; > 0 not converged, the result still written).
 STATUS_NAMES = {0: "converged", **{c: n.lower() for n, c in _CONTRACT.status.items() if c > 0}}
-FLAG_WARM, FLAG_COLD_RESTART, FLAG_DUAL_FALLBACK, FLAG_BOUNDARY = (
-    _CONTRACT.flags[k] for k in ("WARM", "COLD_RESTART", "DUAL_FALLBACK", "BOUNDARY"))
+FLAG_WARM, FLAG_COLD_RESTART, FLAG_DUAL_FALLBACK, FLAG_BOUNDARY, FLAG_SEGMENT_RESTART = (
+    _CONTRACT.flags[k] for k in ("WARM", "COLD_RESTART", "DUAL_FALLBACK", "BOUNDARY", "SEGMENT_RESTART"))
 
 
 @dataclass(slots=True)
