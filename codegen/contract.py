@@ -104,6 +104,9 @@ STRUCTS: tuple[Struct, ...] = (
         _p("grad_b", "double *", "d alpha / d vb, (nb, 2), or NULL"),
         _p("dz_a", "double *", "d z / d va, (2, na, 2) row-major, or NULL"),
         _p("dz_b", "double *", "d z / d vb, (2, nb, 2) row-major, or NULL"),
+        _p("dlam_a", "double *", "d lambda_A / d va (eq. 12), (na, 2), or NULL: with dz_a/dz_b, the "
+           "first-order prediction of the next solve's warm start"),
+        _p("dlam_b", "double *", "d lambda_A / d vb (eq. 12), (nb, 2), or NULL"),
         _d("kappa", "LogSumExp sharpness of eq. 23 (> 0)"),
         _d("tol", "scaled KKT tolerance"),
         _i("na", "vertex count of A, 3 <= na <= N_MAX"),

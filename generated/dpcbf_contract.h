@@ -76,6 +76,8 @@ typedef struct {
     double *grad_b; /* d alpha / d vb, (nb, 2), or NULL */
     double *dz_a; /* d z / d va, (2, na, 2) row-major, or NULL */
     double *dz_b; /* d z / d vb, (2, nb, 2) row-major, or NULL */
+    double *dlam_a; /* d lambda_A / d va (eq. 12), (na, 2), or NULL: with dz_a/dz_b, the first-order prediction of the next solve's warm start */
+    double *dlam_b; /* d lambda_A / d vb (eq. 12), (nb, 2), or NULL */
     double kappa; /* LogSumExp sharpness of eq. 23 (> 0) */
     double tol; /* scaled KKT tolerance */
     int na; /* vertex count of A, 3 <= na <= N_MAX */

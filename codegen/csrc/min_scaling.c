@@ -68,9 +68,11 @@ static void unscale_ellipse_sens(double *g, double *dz, double L) {
     if (dz) for (int r = 0; r < 2; ++r) for (int k = 2; k < 5; ++k) dz[5 * r + k] *= L * L * L;
 }
 
-int DP_SYM(min_scaling_pp)(const double *va, int na, const double *vb, int nb, double kappa,
-                           const double *warm, int max_iter, double tol, double *out,
-                           double *grad_a, double *grad_b, double *dz_a, double *dz_b) {
+/* min_scaling_pp with dλ/dθ (eq. 12) as well: (n, 2) per polygon, in the caller's frame (λ is invariant under
+ * the normalisation, so dλ/dθ = (1/L) dλ̂/dθ̂ like dα/dθ). Computed only with dz (the same KKT solve). */
+static int solve_pp(const double *va, int na, const double *vb, int nb, double kappa, const double *warm,
+                    int max_iter, double tol, double *out, double *grad_a, double *grad_b, double *dz_a,
+                    double *dz_b, double *dlam_a, double *dlam_b) {
     if (!(kappa > 0) || !isfinite(kappa)) return DPCBF_BAD_KAPPA;
     DP_SYM(poly) pa, pb;
     int code;
@@ -88,15 +90,27 @@ int DP_SYM(min_scaling_pp)(const double *va, int na, const double *vb, int nb, d
              .polygons = 1};
     KktEval e;
     int st = DP_SYM(ms_solve)(&c, pa.center, pb.center, local_warm(warm, o, s, wb), max_iter, tol, out, &e);
-    if (st == 0 && (grad_a || grad_b || dz_a || dz_b)) {
-        double ga[2 * NMAX], gb[2 * NMAX], dza[4 * NMAX], dzb[4 * NMAX];
-        DP_SYM(ms_eval_sens)(&c, out, ga, gb, dza, dzb, dz_a || dz_b, 0);
+    int want_dz = dz_a || dz_b || dlam_a || dlam_b;
+    if (st == 0 && (grad_a || grad_b || want_dz)) {
+        double ga[2 * NMAX], gb[2 * NMAX], dza[4 * NMAX], dzb[4 * NMAX], dla[2 * NMAX], dlb[2 * NMAX];
+        DP_SYM(ms_eval_sens)(&c, out, ga, gb, dza, dzb, dla, dlb, want_dz, 0);
         DP_SYM(fold_poly)(&pa, ga, dza, grad_a, dz_a);
         DP_SYM(fold_poly)(&pb, gb, dzb, grad_b, dz_b);
+        if (want_dz) {
+            DP_SYM(fold_poly)(&pa, dla, NULL, dlam_a, NULL);
+            DP_SYM(fold_poly)(&pb, dlb, NULL, dlam_b, NULL);
+        }
         unscale_grad(grad_a, 2 * na, s); unscale_grad(grad_b, 2 * nb, s);
+        unscale_grad(dlam_a, 2 * na, s); unscale_grad(dlam_b, 2 * nb, s);
     }
     unscale_out(out, o, L);
     return st;
+}
+
+int DP_SYM(min_scaling_pp)(const double *va, int na, const double *vb, int nb, double kappa,
+                           const double *warm, int max_iter, double tol, double *out,
+                           double *grad_a, double *grad_b, double *dz_a, double *dz_b) {
+    return solve_pp(va, na, vb, nb, kappa, warm, max_iter, tol, out, grad_a, grad_b, dz_a, dz_b, NULL, NULL);
 }
 
 int DP_SYM(min_scaling_pe)(const double *va, int na, const double *ell_b, double kappa,
@@ -124,7 +138,7 @@ int DP_SYM(min_scaling_pe)(const double *va, int na, const double *ell_b, double
     int st = DP_SYM(ms_solve)(&c, pa.center, cb, local_warm(warm, o, s, wb), max_iter, tol, out, &e);
     if (st == 0 && (grad_a || grad_b || dz_a || dz_b)) {
         double ga[2 * NMAX], gb[5], dza[4 * NMAX], dzb[10];
-        DP_SYM(ms_eval_sens)(&c, out, ga, gb, dza, dzb, dz_a || dz_b, 0);
+        DP_SYM(ms_eval_sens)(&c, out, ga, gb, dza, dzb, NULL, NULL, dz_a || dz_b, 0);
         DP_SYM(fold_poly)(&pa, ga, dza, grad_a, dz_a);
         for (int k = 0; k < 5; ++k) {
             if (grad_b) grad_b[k] = gb[k];
@@ -156,7 +170,7 @@ int DP_SYM(min_scaling_ee)(const double *ell_a, const double *ell_b, double kapp
     int st = DP_SYM(ms_solve)(&c, ca, cb, local_warm(warm, o, s, wb), max_iter, tol, out, &e);
     if (st == 0 && (grad_a || grad_b || dz_a || dz_b)) {
         double ga[5], gb[5], dza[10], dzb[10];
-        DP_SYM(ms_eval_sens)(&c, out, ga, gb, dza, dzb, dz_a || dz_b, 0);
+        DP_SYM(ms_eval_sens)(&c, out, ga, gb, dza, dzb, NULL, NULL, dz_a || dz_b, 0);
         for (int k = 0; k < 5; ++k) {
             if (grad_a) grad_a[k] = ga[k];
             if (grad_b) grad_b[k] = gb[k];
@@ -200,7 +214,7 @@ int DP_SYM(min_scaling_pp_kkt_sensitivity)(const double *va, int na, const doubl
              .tha = pa.th, .auxa = pa.mask, .thb = pb.th, .auxb = pb.mask, .kappa = kappa, .ell = 1.0};
     double out[4] = {0, (zl[0] - o[0]) * s, (zl[1] - o[1]) * s, zl[2]};
     double ga[2 * NMAX], gb[2 * NMAX], dza[4 * NMAX], dzb[4 * NMAX];
-    DP_SYM(ms_eval_sens)(&c, out, ga, gb, dza, dzb, 1, 1);
+    DP_SYM(ms_eval_sens)(&c, out, ga, gb, dza, dzb, NULL, NULL, 1, 1);
     DP_SYM(fold_poly)(&pa, ga, dza, grad_a, dz_a);
     DP_SYM(fold_poly)(&pb, gb, dzb, grad_b, dz_b);
     unscale_grad(grad_a, 2 * na, s); unscale_grad(grad_b, 2 * nb, s);
@@ -209,6 +223,6 @@ int DP_SYM(min_scaling_pp_kkt_sensitivity)(const double *va, int na, const doubl
 
 /* ms_result is packed doubles (checked at compile time in the contract header): it is the double[7] out. */
 int DP_SYM(min_scaling_pp_call)(const DP_SYM(ms_args) *a) {
-    return DP_SYM(min_scaling_pp)(a->va, a->na, a->vb, a->nb, a->kappa, a->warm, a->max_iter, a->tol,
-                                  (double *)a->out, a->grad_a, a->grad_b, a->dz_a, a->dz_b);
+    return solve_pp(a->va, a->na, a->vb, a->nb, a->kappa, a->warm, a->max_iter, a->tol, (double *)a->out,
+                    a->grad_a, a->grad_b, a->dz_a, a->dz_b, a->dlam_a, a->dlam_b);
 }

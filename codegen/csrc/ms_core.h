@@ -25,10 +25,10 @@ typedef struct { double fa, fb, ga[2], gb[2], r[3], j[9]; } KktEval;
  * flags. Returns 0 or a positive DPCBF_* solver status. */
 int DP_SYM(ms_solve)(Ctx *c, const double ca[2], const double cb[2], const double *warm, int max_iter,
                      double tol, double *out, KktEval *e);
-/* Gradients of alpha* at a solution out: envelope form (kkt_alpha 0) or eq. 11; dz* / dtheta (eq. 12) if
- * want_dz. */
+/* Gradients of alpha* at a solution out: envelope form (kkt_alpha 0) or eq. 11; dz* / dtheta and
+ * dlambda / dtheta (eq. 12) if want_dz (dla/dlb: NULL to drop dlambda). */
 void DP_SYM(ms_eval_sens)(Ctx *c, const double *out, double *ga, double *gb, double *dza, double *dzb,
-                          int want_dz, int kkt_alpha);
+                          double *dla, double *dlb, int want_dz, int kkt_alpha);
 
 /* Cold start of a polygon pair at the hard-max (κ → ∞) solution, λ in [lam_min, 1 − lam_min] (ms_start.c).
  * Returns 1, or 0 if it does not apply (coinciding centres, non-finite data). */

@@ -352,8 +352,9 @@ int DP_SYM(ms_solve)(Ctx *c, const double ca[2], const double cb[2], const doubl
 }
 
 void DP_SYM(ms_eval_sens)(Ctx *c, const double *out, double *ga, double *gb, double *dza, double *dzb,
-                             int want_dz, int kkt_alpha) {
-    double z[2] = {out[1], out[2]}, lam = out[3], dla[2 * NMAX + 5], dlb[2 * NMAX + 5];
+                             double *dla_out, double *dlb_out, int want_dz, int kkt_alpha) {
+    double z[2] = {out[1], out[2]}, lam = out[3], dla_buf[2 * NMAX + 5], dlb_buf[2 * NMAX + 5];
+    double *dla = dla_out ? dla_out : dla_buf, *dlb = dlb_out ? dlb_out : dlb_buf;
     double ka[2 * NMAX + 5], kb[2 * NMAX + 5];
     const double *in[] = {z, &lam, c->tha, c->auxa, c->thb, c->auxb, &c->kappa};
     if (want_dz || kkt_alpha) {

@@ -99,11 +99,12 @@ class MinScalingSolver:
         self.va, self.vb, self.out, self._warm = np.zeros((n, 2)), np.zeros((n, 2)), np.zeros(7), np.zeros(3)
         self._ga, self._gb = np.zeros((n, 2)), np.zeros((n, 2))
         self._dza, self._dzb = np.zeros((2, n, 2)), np.zeros((2, n, 2))
+        self._dla, self._dlb = np.zeros((n, 2)), np.zeros((n, 2))
         self._ea, self._eb = np.zeros(5), np.zeros(5)
         self._pe = self.lib.driver("min_scaling_pe")
         self._ee = self.lib.driver("min_scaling_ee")
         self._kkt = self.lib.driver("min_scaling_pp_kkt_sensitivity")
-        names = ("va", "vb", "out", "_warm", "_ga", "_gb", "_dza", "_dzb", "_ea", "_eb")
+        names = ("va", "vb", "out", "_warm", "_ga", "_gb", "_dza", "_dzb", "_dla", "_dlb", "_ea", "_eb")
         self._p: dict[str, int] = {k: int(getattr(self, k).ctypes.data) for k in names}
         # The polygon path marshals one struct pointer instead of 13 arguments.
         self._pp_call = self.lib.driver("min_scaling_pp_call")
@@ -186,18 +187,22 @@ class MinScalingSolver:
             if gradients != self._args_grad or dz != self._args_dz:
                 args.grad_a, args.grad_b = (p["_ga"], p["_gb"]) if gradients else (None, None)
                 args.dz_a, args.dz_b = (p["_dza"], p["_dzb"]) if dz else (None, None)
+                args.dlam_a, args.dlam_b = (p["_dla"], p["_dlb"]) if dz else (None, None)
                 self._args_grad, self._args_dz = gradients, dz
             t0 = time.perf_counter()
             st: int = self._pp_call(self._args_ref)
             t = time.perf_counter() - t0
             if st < 0:
                 raise_status(st, {"A": na, "B": nb}, _AB, kappa)
-            return self._result(
+            r = self._result(
                 st, t,
                 self._ga[:na].copy() if gradients else None, self._gb[:nb].copy() if gradients else None,
                 self._dza.reshape(-1)[: 4 * na].reshape(2, na, 2).copy() if dz else None,
                 self._dzb.reshape(-1)[: 4 * nb].reshape(2, nb, 2).copy() if dz else None,
             )
+            if dz and r.converged:
+                r.dlam_a, r.dlam_b = self._dla[:na].copy(), self._dlb[:nb].copy()
+            return r
 
     def batch(
         self, verts_a: Sequence[ArrayLike], verts_b: Sequence[ArrayLike], kappa: float = 20.0
@@ -303,7 +308,7 @@ def min_scaling(
     warm_start : MinScaling or (z_x, z_y, λ), optional
         A previous solution; a failed warm start is retried from a cold start (flag bit 2).
     dz : bool
-        Also return dz*/dθ.
+        Also return dz*/dθ and dλ*/dθ (eq. 12), e.g. for :meth:`MinScaling.predicted_warm_start`.
 
     Returns
     -------
