@@ -62,7 +62,8 @@ def test_manifest_records_each_field_layout(lib: Library) -> None:
     f = {x["name"]: x for x in lib.manifest["contract"]["structs"]["dp2d_args"]["fields"]}
     assert (f["va"]["offset"], f["v_floor"]["offset"], f["na"]["ctype"]) == (0, 48, "int")
     bad = json.loads(json.dumps(lib.manifest))
-    bad["contract"]["structs"]["ms_args"]["fields"][8]["offset"] += 8  # as if generated under another ABI
+    fields = bad["contract"]["structs"]["ms_args"]["fields"]
+    next(x for x in fields if x["name"] == "kappa")["offset"] += 8  # as if generated under another ABI
     with pytest.raises(GeneratedCodeStale, match="ms_args: field kappa is laid out differently"):
         contract_of(bad)
 
