@@ -29,6 +29,13 @@ def _hook(run: Callable[[], dict[str, Any]]) -> dict[str, Any]:
         return {"error": f"{type(exc).__name__}: {exc}", "traceback": traceback.format_exc(limit=8)}
 
 
+def hook_ms_worst(quick: bool, work_dir: Path) -> dict[str, Any]:
+    """Cold α* solves of 10⁴ random pairs at κ 5–3000, C and Python (``bench.ms_worst.bench_worst``)."""
+    from bench.ms_worst import QUICK_WORST, WorstSettings, bench_worst
+
+    return _hook(lambda: bench_worst(QUICK_WORST if quick else WorstSettings(), work_dir))
+
+
 def hook_cbf2d(quick: bool) -> dict[str, Any]:
     """Per-call time of ``DirectionalProjectionCbf2D.evaluate`` (``bench.cbf_bench.bench_cbf2d``)."""
     from bench.cbf_bench import bench_cbf2d
@@ -93,6 +100,7 @@ def run(out: Path, quick: bool) -> dict[str, Any]:
     res: dict[str, Any] = {"meta": _meta(quick)}
     t0 = time.perf_counter()
     res["min_scaling"] = bench_min_scaling(QUICK if quick else MinScalingSettings(), out / "work")
+    res["ms_worst"] = hook_ms_worst(quick, out / "work")
     res["cbf2d"] = hook_cbf2d(quick)
     res["cbf3d"] = hook_cbf3d(quick)
     res["controller"] = hook_controller(quick)

@@ -54,12 +54,14 @@ def _fmt(x: np.ndarray) -> str:
 def write_cases(path: Path, cases: list[PairCase], probes: list[list[np.ndarray]] | None, *, rounds: int,
                 warmup: int, kappa: float, max_iter: int, tol: float, n_max: int, kkt_batch: int) -> None:
     """The cases file; ``probes[i]`` = the inputs of ``<model>_pp_kkt`` for case i in argument order, or None
-    to skip the KKT probe."""
+    to skip the KKT probe. A case's own ``kappa`` overrides ``kappa``."""
     n_in = len(probes[0]) if probes else 0
-    lines = ["DPCBF_BENCH 2",
+    lines = ["DPCBF_BENCH 3",
              f"{len(cases)} {rounds} {warmup} {kappa!r} {max_iter} {tol!r} {n_max} {kkt_batch} {n_in}"]
     for i, c in enumerate(cases):
-        lines += [f"{c.va.shape[0]} {c.vb.shape[0]}", _fmt(c.va), _fmt(c.vb), _fmt(c.va2), _fmt(c.vb2)]
+        k_i = -1.0 if c.kappa is None else float(c.kappa)  # ≤ 0: the header's κ
+        lines += [f"{c.va.shape[0]} {c.vb.shape[0]} {k_i!r}", _fmt(c.va), _fmt(c.vb), _fmt(c.va2),
+                  _fmt(c.vb2)]
         for x in probes[i] if probes else []:
             lines.append(f"{x.size} {_fmt(x)}")
     path.write_text("\n".join(lines) + "\n")

@@ -13,7 +13,7 @@ from runtime.native.contract import current
 FLAG_BITS = {k.lower(): current().flags[k] for k in ("WARM", "COLD_RESTART", "DUAL_FALLBACK", "BOUNDARY")}
 _FALLBACK = FLAG_BITS["cold_restart"] | FLAG_BITS["dual_fallback"]  # the solve left the plain Newton path
 ALPHA_AGREEMENT = 1e-6  # |α − α_runtime| counted as agreement for the reference solvers
-TARGETS_US = {"c_warm_n8": 2.0, "py_warm_n8": 5.0, "py_cold": 10.0}
+TARGETS_US = {"c_warm_n8": 2.0, "py_warm_n8": 5.0, "py_cold": 10.0, "c_pred_n8": 1.0}
 TARGET_SPEEDUP = 200.0
 MODES = ("cold", "warm")
 
@@ -34,6 +34,11 @@ def _timing(records: list[dict[str, Any]] | None, idx: list[int]) -> dict[str, A
     if records is None:
         return None
     out = {m: summarize_ns(_cat(records, idx, f"t_{m}_ns")) for m in MODES}
+    if "t_pred_ns" in records[0]:  # the C harness's predicted warm start (issue 12)
+        out["pred"] = summarize_ns(_cat(records, idx, "t_pred_ns"))
+        out["pred_iterations"] = int_stats([records[i]["pred"]["iterations"] for i in idx])
+        n_le2 = sum(records[i]["pred"]["iterations"] <= 2 for i in idx)
+        out["pred_at_most_2_steps"] = n_le2 / max(len(idx), 1)
     if "t_kkt_ns" in records[0]:
         out["kkt_eval"] = summarize_ns(_cat(records, idx, "t_kkt_ns"))
     return out
@@ -126,6 +131,12 @@ def targets(by_n: dict[str, Any]) -> list[dict[str, Any]]:
         out.append(_target("warm N=8 + gradients, C, median", c_warm, TARGETS_US["c_warm_n8"], True, "us"))
         out.append(_target("warm N=8 + gradients, Python, median", n8["runtime_py"]["warm"].get("median_us"),
                            TARGETS_US["py_warm_n8"], True, "us"))
+        pred = (n8["c"] or {}).get("pred")
+        out.append(_target("predicted warm N=8 + gradients, C, median (issue 12)",
+                           pred.get("median_us") if pred else None, TARGETS_US["c_pred_n8"], True, "us"))
+        share = (n8["c"] or {}).get("pred_at_most_2_steps")
+        out.append(_target("predicted warm N=8: share of solves with <= 2 Newton steps (issue 12)", share,
+                           1.0, False, "share"))
     for n, g in by_n.items():
         value = g["runtime_py"]["cold"].get("median_us")
         out.append(_target(f"cold N={n} + gradients, Python, median", value, TARGETS_US["py_cold"], True,

@@ -32,6 +32,7 @@ class PairCase:
     vb: Array
     va2: Array
     vb2: Array
+    kappa: float | None = None  # the case's own κ (None: the benchmark's)
 
 
 def random_convex_polygon(rng: np.random.Generator, n: int, size: float = 1.0) -> Array:

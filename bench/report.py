@@ -34,6 +34,11 @@ def _runtime_rows(by_n: dict[str, Any]) -> list[list[str]]:
                          _x(g["ratios"][f"python_over_c_{m}"]), f"{it['mean']:.1f}", f"{it['p99']:.0f}",
                          f"{100 * fl['cold_restart']:.0f} / {100 * fl['dual_fallback']:.0f}",
                          str(g["not_converged"][m])])
+        c = g["c"] or {}
+        if "pred" in c:  # C only: the predicted warm start (issue 12)
+            it = c["pred_iterations"]
+            rows.append([n, "pred (C)", _us(c["pred"]), _us(c["pred"], "p99_us"), "–", "–", "–",
+                         f"{it['mean']:.1f}", f"{it['p99']:.0f}", "–", "–"])
     return rows
 
 
@@ -135,6 +140,10 @@ def render(res: dict[str, Any]) -> str:
     out += ["## Targets (medians)", ""]
     out += _table(["target", "measured", "limit", "status"],
                   _target_rows(ms["targets"] + (res.get("controller") or {}).get("targets", [])))
+    if res.get("ms_worst"):
+        from bench.ms_worst import render_worst
+
+        out += render_worst(res["ms_worst"])
     rows = _cbf_rows(res)
     if rows:
         out += ["## CBF evaluations and controller", ""]

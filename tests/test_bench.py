@@ -90,6 +90,11 @@ def test_quick_run_writes_json_and_markdown(quick_run):
     names = {t["name"].split(",")[0] for t in ms["targets"]}
     assert names >= {"warm N=8 + gradients", "cold N=8 + gradients"}
     assert "| N | start |" in md and "## Targets" in md
+    w = res["ms_worst"]  # issue 12: the cold-start distribution, C and Python, κ 5–3000
+    assert "error" not in w, w.get("error")
+    assert w["c"]["cold"]["not_converged"] == 0 and w["runtime_py"]["cold"]["not_converged"] == 0
+    assert w["c"]["cold"]["time"]["n_pairs"] == w["settings"]["n_pairs"]
+    assert "α* worst case" in md and "pred (C)" in md
 
 
 def test_quick_run_methods_agree(quick_run):
