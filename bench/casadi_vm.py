@@ -28,6 +28,7 @@ from runtime.native.contract import current
 LAM_EPS = 1e-12
 LAM_COLD = 1e-6  # cold-start λ bound (min_scaling.c)
 KA_SMOOTH, KA_STEP = 5e3, 10.0  # κ continuation (min_scaling.c)
+WARM_ITER = 8  # Newton steps from a warm start before the cold restart (ms_newton.c)
 # The solver's flag bits (codegen/contract.py via the manifest); FALLBACK_NOT_PORTED is this port's own bit.
 FLAG_WARM, FLAG_COLD_RESTART, FLAG_NOT_PORTED, FLAG_SEGMENT_RESTART = (
     current().flags[k] for k in ("WARM", "COLD_RESTART", "FALLBACK_NOT_PORTED", "SEGMENT_RESTART"))
@@ -229,14 +230,15 @@ class CasadiVmSolver:
         return (da <= tol * max(1.0, abs(max(e.fa, e.fb))) and abs(dl) <= small
                 and math.hypot(dz0, dz1) <= small * self._ell)
 
-    def _newton(self, z: list[float], lam: float, tol: float | None = None
+    def _newton(self, z: list[float], lam: float, tol: float | None = None, max_iter: int | None = None
                 ) -> tuple[bool, list[float], float, int, _Kkt]:
         tol = self.tol if tol is None else tol
+        max_iter = self.max_iter if max_iter is None else max_iter
         e = self._kkt((z[0], z[1]), lam)
         iters = 0
         if not (_finite(*e.r) and np.isfinite(e.j).all()):
             return False, z, lam, iters, e
-        for _ in range(self.max_iter):
+        for _ in range(max_iter):
             if self._converged(e, lam, tol):
                 return True, z, lam, iters, e
             iters += 1
@@ -348,7 +350,8 @@ class CasadiVmSolver:
         flags, iters, ok = 0, 0, False
         if warm is not None and _finite(*warm) and 0 < warm[2] < 1:
             flags |= FLAG_WARM
-            ok, z, lam, it, e = self._newton([warm[0] - pp.origin[0], warm[1] - pp.origin[1]], warm[2])
+            ok, z, lam, it, e = self._newton([warm[0] - pp.origin[0], warm[1] - pp.origin[1]], warm[2],
+                                             max_iter=min(self.max_iter, WARM_ITER))
             iters += it
             if not ok:
                 flags |= FLAG_COLD_RESTART

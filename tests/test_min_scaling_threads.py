@@ -74,18 +74,18 @@ def test_module_function_uses_one_solver_per_thread() -> None:
     from runtime.solver import min_scaling as ms
 
     sq = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
-    seen: list[int] = []
+    seen: list[object] = []  # the solvers themselves: an id() of a freed one can be reused by the next thread
 
     def work() -> None:
         min_scaling(sq, sq + 3.0)
         first = ms._thread_solver()
         min_scaling(sq, sq + 4.0)
         assert ms._thread_solver() is first
-        seen.append(id(first))
+        seen.append(first)
 
     threads = [threading.Thread(target=work) for _ in range(3)]
     for th in threads:
         th.start()
     for th in threads:
         th.join()
-    assert len(set(seen)) == 3
+    assert len({id(x) for x in seen}) == 3

@@ -30,6 +30,7 @@
 
 #define LAM_EPS 1e-12
 #define LAM_COLD 1e-6 /* cold-start λ stays this far from its bounds */
+#define WARM_ITER 8   /* Newton steps from a warm start before the cold restart (from the hard-max start) */
 #define finite_all dp_all_finite
 
 
@@ -321,7 +322,10 @@ int DP_SYM(ms_solve)(Ctx *c, const double ca[2], const double cb[2], const doubl
     if (warm && finite_all(warm, 3) && warm[2] > 0 && warm[2] < 1) {
         z[0] = warm[0]; z[1] = warm[1]; lam = warm[2];
         flags |= DPCBF_FLAG_WARM;
-        st = newton(c, z, &lam, max_iter, tol, &iters, e, 0);
+        /* A warm start outside Newton's basin (a move of many 1/κ widths at large κ) wanders like a bad cold
+         * start (issue 12: up to 50 steps with long line searches, 0.6 ms); past WARM_ITER steps the
+         * hard-max cold start is the better bet. */
+        st = newton(c, z, &lam, max_iter < WARM_ITER ? max_iter : WARM_ITER, tol, &iters, e, 0);
         if (st != 0) flags |= DPCBF_FLAG_COLD_RESTART;
     }
     if (st != 0 && c->polygons && DP_SYM(ms_lp_start)(c, z, &lam, LAM_COLD)) {
