@@ -8,7 +8,7 @@ import warnings
 import numpy as np
 import pytest
 
-from runtime.errors import DpcbfError, GeometryError, InvalidParameterError
+from runtime.errors import DpcbfError, GeometryError, InvalidParameterError, NonConvexPolygonError
 from runtime.solver.min_scaling import MinScalingSolver
 
 SQ = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
@@ -124,3 +124,14 @@ def test_bad_kappa_everywhere(solver: MinScalingSolver, kappa: object) -> None:
 def test_every_error_is_a_dpcbf_error() -> None:
     assert issubclass(InvalidParameterError, DpcbfError) and issubclass(GeometryError, DpcbfError)
     assert issubclass(InvalidParameterError, ValueError) and issubclass(GeometryError, ValueError)
+
+
+@pytest.mark.parametrize("n, step", [(5, 2), (7, 2), (7, 3), (8, 3)])
+@pytest.mark.parametrize("reverse", [False, True])
+def test_star_polygons_are_not_convex(solver: MinScalingSolver, n: int, step: int, reverse: bool) -> None:
+    """Every turn of a star polygon {n/step} has the same sign, but it winds `step` times: the check counts
+    the windings without atan2 (codegen/csrc/shapes.c)."""
+    t = np.arange(n) * 2 * np.pi / n
+    star = np.column_stack([np.cos(t), np.sin(t)])[(np.arange(n) * step) % n]
+    with pytest.raises(NonConvexPolygonError):
+        solver.polygons(star[::-1] if reverse else star, star + 3.0)

@@ -29,19 +29,25 @@ int DP_SYM(check_polygon)(const double *v, int n) {
         area2 += (v[2 * i] - v[0]) * (v[2 * j + 1] - v[1]) - (v[2 * j] - v[0]) * (v[2 * i + 1] - v[1]);
     }
     if (fabs(area2) <= 1e-12 * L * L) return DPCBF_SHAPE_DEGENERATE;
-    double sgn = area2 > 0 ? 1.0 : -1.0, turning = 0;
+    /* Squared lengths and no atan2 (issue 12: the check was half of a warm solve's fixed cost). Every turn
+     * is in (0, π) once cr > 0, so the edge direction (y mirrored for clockwise input) passes angle 0 once
+     * per revolution: the turning is 2π × (count of lower → upper half-plane passes), exactly. */
+    double sgn = area2 > 0 ? 1.0 : -1.0, tiny = 1e-18, s = 1.0 / L; /* edges in units of L: no overflow */
+    int winds = 0;
     for (int i = 0; i < n; ++i) {
         int h = (i + n - 1) % n, j = (i + 1) % n;
-        double e0x = v[2 * i] - v[2 * h], e0y = v[2 * i + 1] - v[2 * h + 1];
-        double e1x = v[2 * j] - v[2 * i], e1y = v[2 * j + 1] - v[2 * i + 1];
-        double l0 = hypot(e0x, e0y), l1 = hypot(e1x, e1y);
-        if (l0 <= 1e-9 * L || l1 <= 1e-9 * L) return DPCBF_SHAPE_DEGENERATE; /* duplicate */
+        double e0x = (v[2 * i] - v[2 * h]) * s, e0y = (v[2 * i + 1] - v[2 * h + 1]) * s;
+        double e1x = (v[2 * j] - v[2 * i]) * s, e1y = (v[2 * j + 1] - v[2 * i + 1]) * s;
+        double q0 = e0x * e0x + e0y * e0y, q1 = e1x * e1x + e1y * e1y;
+        if (q0 <= tiny || q1 <= tiny) return DPCBF_SHAPE_DEGENERATE; /* duplicate */
         double cr = sgn * (e0x * e1y - e0y * e1x), dt = e0x * e1x + e0y * e1y;
-        if (fabs(cr) <= 1e-9 * l0 * l1) return dt > 0 ? DPCBF_SHAPE_DEGENERATE : DPCBF_SHAPE_NONCONVEX;
+        if (cr * cr <= 1e-18 * q0 * q1) return dt > 0 ? DPCBF_SHAPE_DEGENERATE : DPCBF_SHAPE_NONCONVEX;
         if (cr < 0) return DPCBF_SHAPE_NONCONVEX;
-        turning += atan2(cr, dt);
+        double y0 = sgn * e0y, y1 = sgn * e1y;
+        int lower0 = !(y0 > 0 || (y0 == 0 && e0x > 0)), lower1 = !(y1 > 0 || (y1 == 0 && e1x > 0));
+        winds += lower0 && !lower1;
     }
-    if (fabs(turning - 2 * M_PI) > 1e-6) return DPCBF_SHAPE_NONCONVEX; /* winds more than once */
+    if (winds != 1) return DPCBF_SHAPE_NONCONVEX; /* winds more than once */
     return 0;
 }
 
