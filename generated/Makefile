@@ -7,14 +7,14 @@ OUT = .
 CFLAGS = -O3 -fPIC -shared -std=c99 -Wall -Wno-unused-variable -fvisibility=hidden -DGCC_HASCLASSVISIBILITY
 LIBS = -lm
 GEN_SRC = dpcbf_contract.c dpcbf_funcs.c dpcbf_meta.c
-DRV_SRC = $(addprefix $(CSRC)/,dp2d.c dp3d.c hull2d.c min_scaling.c ms_newton.c ms_start.c shapes.c)
+DRV_SRC = $(addprefix $(CSRC)/,dp2d.c dp3d.c hull2d.c min_scaling.c ms_envelope.c ms_newton.c ms_start.c shapes.c)
 
 .PHONY: all clean
 all: $(OUT)/libdpcbf.so
 
 $(OUT)/libdpcbf.so: $(GEN_SRC) $(DRV_SRC) $(wildcard *.h) $(wildcard $(CSRC)/*.h)
 	$(CC) $(CFLAGS) -I. -I$(CSRC) $(GEN_SRC) $(DRV_SRC) -o $@ $(LIBS)
-	printf '{"stamp_version": 1, "library": "%s", "size": %s, "sha256": "%s", "manifest_hash": "955b47d455115afb87a1e49ad00746fc77fd0eed3b055458e65c1d6f88c63fe7", "compiler": "%s", "cflags": []}\n' libdpcbf.so $$(wc -c < $@) $$(sha256sum $@ | cut -d' ' -f1) "$(CC)" > $@.stamp.json
+	printf '{"stamp_version": 1, "library": "%s", "size": %s, "sha256": "%s", "manifest_hash": "8a4394acf5387a90d2c06ee535789ee864156888f11423845501fbe32a0af115", "compiler": "%s", "cflags": []}\n' libdpcbf.so $$(wc -c < $@) $$(sha256sum $@ | cut -d' ' -f1) "$(CC)" > $@.stamp.json
 
 clean:
 	rm -f $(OUT)/libdpcbf.so $(OUT)/libdpcbf.so.stamp.json

@@ -34,4 +34,9 @@ void DP_SYM(ms_eval_sens)(Ctx *c, const double *out, double *ga, double *gb, dou
  * Returns 1, or 0 if it does not apply (coinciding centres, non-finite data). */
 int DP_SYM(ms_lp_start)(const Ctx *c, double z[2], double *lam, double lam_min);
 
+/* weight · ∂F/∂θ of a polygon (padded vertices th, prepared constants prep) at z, in the padded layout
+ * (entries of the repeated last vertex zero): the envelope gradient written out (ms_envelope.c). */
+void DP_SYM(ms_poly_envelope)(const double *th, const double *prep, const double z[2], double kappa,
+                              double weight, double *g_pad);
+
 #endif /* DPCBF_MS_CORE_H */

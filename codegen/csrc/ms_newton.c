@@ -365,7 +365,10 @@ void DP_SYM(ms_eval_sens)(Ctx *c, const double *out, double *ga, double *gb, dou
         double *res[] = {kkt_alpha ? ga : ka, kkt_alpha ? gb : kb, dza, dzb, dla, dlb};
         DP_CALL(c->sens, in, res);
     }
-    if (!kkt_alpha) {
+    if (!kkt_alpha && c->polygons) {
+        DP_SYM(ms_poly_envelope)(c->tha, c->prepa, z, c->kappa, lam, ga);
+        DP_SYM(ms_poly_envelope)(c->thb, c->prepb, z, c->kappa, 1 - lam, gb);
+    } else if (!kkt_alpha) {
         double *res[] = {ga, gb};
         DP_CALL(c->env, in, res);
     }
