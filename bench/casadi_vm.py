@@ -230,8 +230,8 @@ class CasadiVmSolver:
         return (da <= tol * max(1.0, abs(max(e.fa, e.fb))) and abs(dl) <= small
                 and math.hypot(dz0, dz1) <= small * self._ell)
 
-    def _newton(self, z: list[float], lam: float, tol: float | None = None, max_iter: int | None = None
-                ) -> tuple[bool, list[float], float, int, _Kkt]:
+    def _newton(self, z: list[float], lam: float, tol: float | None = None, max_iter: int | None = None,
+                warm: bool = False) -> tuple[bool, list[float], float, int, _Kkt]:
         tol = self.tol if tol is None else tol
         max_iter = self.max_iter if max_iter is None else max_iter
         e = self._kkt((z[0], z[1]), lam)
@@ -256,6 +256,8 @@ class CasadiVmSolver:
             et = self._kkt((zt[0], zt[1]), lt)
             ok = _finite(*et.r) and bool(np.isfinite(et.j).all()) and (
                 self._norm(et) <= 0.5 * res0 or max(et.fa, et.fb) <= phi0 - 1e-4 * pred)
+            if not ok and warm:  # a warm start outside Newton's basin: the C driver restarts cold
+                return False, z, lam, iters, e
             if not ok:
                 t, found = 1.0, False
                 for _ls in range(50):
@@ -351,7 +353,7 @@ class CasadiVmSolver:
         if warm is not None and _finite(*warm) and 0 < warm[2] < 1:
             flags |= FLAG_WARM
             ok, z, lam, it, e = self._newton([warm[0] - pp.origin[0], warm[1] - pp.origin[1]], warm[2],
-                                             max_iter=min(self.max_iter, WARM_ITER))
+                                             max_iter=min(self.max_iter, WARM_ITER), warm=True)
             iters += it
             if not ok:
                 flags |= FLAG_COLD_RESTART

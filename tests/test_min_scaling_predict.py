@@ -85,8 +85,8 @@ def test_predicted_warm_start_needs_at_most_two_newton_steps_on_small_moves(solv
         r0 = solver.polygons(a, b, kappa, dz=True)
         rp = solver.polygons(a2, b2, kappa, warm_start=r0.predicted_warm_start(a2 - a, b2 - b))
         rw = solver.polygons(a2, b2, kappa, warm_start=r0)
-        for r in (rp, rw):
-            assert r.converged and r.flags == FLAG_WARM, (r.status, r.flags)
+        assert rp.converged and rp.flags == FLAG_WARM, (rp.status, rp.flags)  # no cold restart
+        assert rw.converged and rw.flags & FLAG_WARM, (rw.status, rw.flags)
         assert abs(rp.alpha - rw.alpha) <= 1e-10 * max(1.0, rw.alpha)
         pred.append(rp.iterations)
         plain.append(rw.iterations)

@@ -130,8 +130,11 @@ static void take_step(Ctx *c, double z[2], double *lam, const double dz[2], doub
     eval_kkt(c, z, *lam, e);
 }
 
-/* Safeguarded Newton from (z, lam). Returns status; iterations added to *iters. */
-static int newton(Ctx *c, double z[2], double *lam, int max_iter, double tol, int *iters, KktEval *e, int ftb) {
+/* Safeguarded Newton from (z, lam). Returns status; iterations added to *iters. mode bits: 1 the
+ * fraction-to-the-boundary rule for λ (below), 2 a warm start: give up at the first step that needs the
+ * line search (issue 12: the start is then outside Newton's basin, and the hard-max cold start is cheaper
+ * than globalising from there: 8 of 10^4 warm starts at κ ≤ 3000 took 50–90 µs before). */
+static int newton(Ctx *c, double z[2], double *lam, int max_iter, double tol, int *iters, KktEval *e, int mode) {
     eval_kkt(c, z, *lam, e);
     if (!finite_all(e->r, 3) || !finite_all(e->j, 9)) return DPCBF_NON_FINITE;
     for (int it = 0; it < max_iter; ++it) {
@@ -140,9 +143,9 @@ static int newton(Ctx *c, double z[2], double *lam, int max_iter, double tol, in
         double dz[2], dl;
         double pred = newton_step(c, e, dz, &dl);
         if (!isfinite(dz[0]) || !isfinite(dz[1]) || !isfinite(dl)) return DPCBF_NON_FINITE;
-        /* ftb (the polish after the dual fallback, whose λ is accurate): a step that would throw λ out of
+        /* mode 1 (the polish after the dual fallback, whose λ is accurate): a step that would throw λ out of
          * (0, 1) (clamped, the multiplier is lost for good) is shortened to go half way to the bound. */
-        if (ftb && (*lam + dl >= 1.0 || *lam + dl <= 0.0)) {
+        if ((mode & 1) && (*lam + dl >= 1.0 || *lam + dl <= 0.0)) {
             double f = 0.5 * (dl > 0 ? 1.0 - *lam : *lam) / fabs(dl);
             dz[0] *= f; dz[1] *= f; dl *= f; pred *= f * f;
         }
@@ -163,6 +166,7 @@ static int newton(Ctx *c, double z[2], double *lam, int max_iter, double tol, in
         eval_kkt(c, zt, lt, &et);
         int ok = finite_all(et.r, 3) && finite_all(et.j, 9) &&
                  (kkt_norm(c, &et) <= 0.5 * res0 || fmax(et.fa, et.fb) <= phi0 - 1e-4 * pred);
+        if (!ok && (mode & 2)) return DPCBF_LINE_SEARCH_FAILED; /* a warm start outside the basin */
         if (!ok) {
             double t = 1.0;
             int found = 0;
@@ -323,9 +327,9 @@ int DP_SYM(ms_solve)(Ctx *c, const double ca[2], const double cb[2], const doubl
         z[0] = warm[0]; z[1] = warm[1]; lam = warm[2];
         flags |= DPCBF_FLAG_WARM;
         /* A warm start outside Newton's basin (a move of many 1/κ widths at large κ) wanders like a bad cold
-         * start (issue 12: up to 50 steps with long line searches, 0.6 ms); past WARM_ITER steps the
-         * hard-max cold start is the better bet. */
-        st = newton(c, z, &lam, max_iter < WARM_ITER ? max_iter : WARM_ITER, tol, &iters, e, 0);
+         * start (issue 12: up to 50 steps with long line searches, 0.6 ms): at its first damped step (mode 2)
+         * or past WARM_ITER steps, the hard-max cold start is the better bet. */
+        st = newton(c, z, &lam, max_iter < WARM_ITER ? max_iter : WARM_ITER, tol, &iters, e, 2);
         if (st != 0) flags |= DPCBF_FLAG_COLD_RESTART;
     }
     if (st != 0 && c->polygons && DP_SYM(ms_lp_start)(c, z, &lam, LAM_COLD)) {
