@@ -238,9 +238,13 @@ class CasadiVmSolver:
         iters = 0
         if not (_finite(*e.r) and np.isfinite(e.j).all()):
             return False, z, lam, iters, e
+        at_bound = 0
         for _ in range(max_iter):
             if self._converged(e, lam, tol):
                 return True, z, lam, iters, e
+            at_bound = at_bound + 1 if (lam <= 2 * LAM_EPS or lam >= 1 - 2 * LAM_EPS) else 0
+            if at_bound > 3:  # λ pinned at its clamp: the C driver tests for a boundary optimum
+                return False, z, lam, iters, e
             iters += 1
             dz0, dz1, dl, pred = self._step(e)
             if not _finite(dz0, dz1, dl):

@@ -14,7 +14,7 @@ all: $(OUT)/libdpcbf.so
 
 $(OUT)/libdpcbf.so: $(GEN_SRC) $(DRV_SRC) $(wildcard *.h) $(wildcard $(CSRC)/*.h)
 	$(CC) $(CFLAGS) -I. -I$(CSRC) $(GEN_SRC) $(DRV_SRC) -o $@ $(LIBS)
-	printf '{"stamp_version": 1, "library": "%s", "size": %s, "sha256": "%s", "manifest_hash": "65bf7cb20d17fd6667b0f17d4fcb950c16a90ade1056258c69ecaf6ea19242ad", "compiler": "%s", "cflags": []}\n' libdpcbf.so $$(wc -c < $@) $$(sha256sum $@ | cut -d' ' -f1) "$(CC)" > $@.stamp.json
+	printf '{"stamp_version": 1, "library": "%s", "size": %s, "sha256": "%s", "manifest_hash": "332433da63223b23d47cc43247b7e00be615a126603788ce2d1099dbe38d78e3", "compiler": "%s", "cflags": []}\n' libdpcbf.so $$(wc -c < $@) $$(sha256sum $@ | cut -d' ' -f1) "$(CC)" > $@.stamp.json
 
 clean:
 	rm -f $(OUT)/libdpcbf.so $(OUT)/libdpcbf.so.stamp.json

@@ -15,6 +15,7 @@ from shapes import random_convex_polygon, random_pair
 
 from codegen.reference import ipopt_min_scaling
 from runtime.solver.min_scaling import (
+    FLAG_BOUNDARY,
     FLAG_COLD_RESTART,
     FLAG_DUAL_FALLBACK,
     FLAG_SEGMENT_RESTART,
@@ -68,3 +69,21 @@ def test_formerly_failing_separated_pairs_match_ipopt(solver: MinScalingSolver) 
         ref = ipopt_min_scaling(a, b, 20.0)
         assert ref.success, idx
         assert abs(r.alpha - ref.alpha) <= 1e-8 * max(1.0, ref.alpha), (idx, r.alpha, ref.alpha)
+
+
+def test_boundary_optima_are_found_without_the_restarts(solver: MinScalingSolver) -> None:
+    """Overlapping pairs at small κα* whose optimum has λ* at a bound (one shape's own LSE minimiser in the
+    other's level set; F(c) = ln N/κ > 0, so Lemma 2 does not apply): Newton stops once λ is pinned at its
+    clamp, the dual's boundary test answers (flags DUAL_FALLBACK | BOUNDARY, no segment restart), certified
+    by weak duality. Before: 28–50 Newton steps, the segment restart, then the dual (up to 0.24 ms)."""
+    from codegen.reference import dual_lower_bound, upper_bound
+
+    rng = np.random.default_rng(99)
+    pairs = [(random_pair(rng), _kappa(rng)) for _ in range(9166)]
+    for idx in (739, 3912, 8772, 9165):
+        (a, b), kappa = pairs[idx]
+        r = solver.polygons(a, b, kappa)
+        assert r.converged and r.flags & FLAG_BOUNDARY and not r.flags & FLAG_SEGMENT_RESTART, (idx, r.flags)
+        assert r.iterations <= 10, (idx, r.iterations)
+        lo, hi = dual_lower_bound(a, b, kappa, r.lam, r.z), upper_bound(a, b, kappa, r.z)
+        assert abs(hi - r.alpha) <= 1e-12 * max(1.0, r.alpha) and hi - lo <= 1e-9 * max(1.0, r.alpha), idx

@@ -1,27 +1,21 @@
 /* Solver core of the minimum scaling problem (paper eq. 8): safeguarded Newton on the KKT system (10a–e) with
- * the generated residual/Jacobian, a line search, early exit, warm start, and a globally convergent dual
- * fallback. The entry points and the pair normalisation are in min_scaling.c; min_scaling.h is the interface and codegen/min_scaling.py for the symbolic side.
+ * the generated residual/Jacobian, warm and cold starts and a globally convergent dual fallback. Entry points
+ * and the pair normalisation: min_scaling.c; the symbolic side: codegen/min_scaling.py.
  *
  * Design (measured in tests and benchmarks, not assumed):
- *  - Cold start of two polygons at the exact hard-max (κ → ∞) solution with its LP multiplier (ms_start.c):
- *    the smooth optimum is within O(1/κ) of it, inside the curvature band of the contact (issue 12: started
- *    elsewhere, Newton sees a piecewise-linear LSE far from the shapes, λ runs to a bound and ~1 % of random
- *    pairs needed the dual fallback). If Newton fails from there (flag SEGMENT_RESTART), and for ellipses:
- *  - Cold start on the segment between the two centres: F_A − F_B is increasing along it, so a few
- *    regula falsi steps find a point with F_A = F_B (primal feasible for the equality form); λ from the
- *    least-squares fit of λ∇F_A + (1−λ)∇F_B = 0.
- *  - Newton step on (z, λ) by block elimination of N = [[M, c], [cᵀ, 0]] (eq. 12), M floored to be SPD.
- *  - Step acceptance: the full step if it halves the KKT residual (avoids the Maratos effect), otherwise
- *    backtracking on φ(z) = max(F_A, F_B), an exact penalty for the problem when λ ∈ [0, 1]; after a damped
- *    step λ takes the full Newton step or the least-squares multiplier if either lowers the residual.
+ *  - Cold start of two polygons at the exact hard-max (κ → ∞) solution and its LP multiplier (ms_start.c):
+ *    the smooth optimum is within O(1/κ) of it (issue 12: started elsewhere, Newton saw a piecewise-linear
+ *    LSE, λ ran to a bound and ~1 % of pairs needed the dual fallback). If that fails (flag SEGMENT_RESTART),
+ *    and for ellipses: regula falsi for F_A = F_B on the segment between the centres, λ by least squares.
+ *  - A warm start is abandoned at its first damped step (outside the basin) for the cold start.
+ *  - Newton step on (z, λ) by block elimination of N = [[M, c], [cᵀ, 0]] (eq. 12), M floored to be SPD;
+ *    the full step if it halves the KKT residual (no Maratos effect), else backtracking on the exact
+ *    penalty φ(z) = max(F_A, F_B), then λ from the full step or least squares if either lowers the residual.
  *  - Converged: the scaled KKT residual meets tol, or the Newton step shows α accurate to tol·max(1, α)
- *    (step_converged: the residual test is out of floating-point reach for thin or far shapes). Anything
- *    else is reported as not converged, never accepted at a loose floor.
- *  - The pair is normalised (translation to the centres' midpoint, a power-of-two scale, see below) and
- *    pairs with a saturated LSE (κα ≫ 1: far apart or very sharp) are solved by continuation in κ.
- *  - If Newton fails (warm start first retried cold), maximise the concave dual g(λ) = min_z λF_A+(1−λ)F_B
- *    by bracketing on g'(λ) = F_A − F_B with damped Newton inner solves, then polish with Newton (its λ
- *    steps kept inside (0, 1) by a fraction-to-the-boundary rule).
+ *    (step_converged); anything else is not converged, never accepted at a loose floor.
+ *  - Pairs with a saturated LSE (κα ≫ 1) on the segment start: continuation in κ.
+ *  - Last resort: λ at a bound (dual_boundary), else maximise the concave dual g(λ) = min_z λF_A + (1−λ)F_B
+ *    by bracketing g'(λ) = F_A − F_B, then polish with Newton (fraction-to-the-boundary steps for λ).
  */
 #include <math.h>
 #include <string.h>
@@ -137,8 +131,11 @@ static void take_step(Ctx *c, double z[2], double *lam, const double dz[2], doub
 static int newton(Ctx *c, double z[2], double *lam, int max_iter, double tol, int *iters, KktEval *e, int mode) {
     eval_kkt(c, z, *lam, e);
     if (!finite_all(e->r, 3) || !finite_all(e->j, 9)) return DPCBF_NON_FINITE;
-    for (int it = 0; it < max_iter; ++it) {
+    for (int it = 0, at_bound = 0; it < max_iter; ++it) {
         if (converged(c, e, *lam, tol)) return DPCBF_OK;
+        /* λ pinned at its clamp: the optimum is at a bound (dual_boundary) or the multiplier is lost */
+        at_bound = (*lam <= 2 * LAM_EPS || *lam >= 1 - 2 * LAM_EPS) ? at_bound + 1 : 0;
+        if (at_bound > 3 && !(mode & 1)) return DPCBF_LINE_SEARCH_FAILED;
         ++*iters;
         double dz[2], dl;
         double pred = newton_step(c, e, dz, &dl);
@@ -266,6 +263,24 @@ static int inner_min(Ctx *c, double lam, double z[2], KktEval *e) {
     return 1;
 }
 
+/* Is the optimum at a bound of λ? It is when one shape's own LSE minimiser lies inside the other's level set
+ * (possible because F(c) = ln N/κ > 0, unlike Definition 3; small κα*, overlapping): then λ* ∈ {0, 1}, the
+ * KKT form with both constraints active (Lemma 2) does not hold and Newton cannot converge. Two inner
+ * minimisations (the ends of the dual below); 1 with (z, λ) at the bound. */
+static int dual_boundary(Ctx *c, const double ca[2], const double cb[2], double z[2], double *lam) {
+    KktEval e;
+    double zl[2] = {cb[0], cb[1]}, zh[2] = {ca[0], ca[1]};
+    if (inner_min(c, LAM_EPS, zl, &e) && e.fa - e.fb <= 0) {
+        z[0] = zl[0]; z[1] = zl[1]; *lam = LAM_EPS;
+        return 1;
+    }
+    if (inner_min(c, 1 - LAM_EPS, zh, &e) && e.fa - e.fb >= 0) {
+        z[0] = zh[0]; z[1] = zh[1]; *lam = 1 - LAM_EPS;
+        return 1;
+    }
+    return 0;
+}
+
 /* Dual fallback: bracket the root of g'(λ) = F_A(z(λ)) − F_B(z(λ)), decreasing in λ. */
 static int dual_solve(Ctx *c, const double ca[2], const double cb[2], double z[2], double *lam, int *flags) {
     KktEval e;
@@ -334,6 +349,11 @@ int DP_SYM(ms_solve)(Ctx *c, const double ca[2], const double cb[2], const doubl
     }
     if (st != 0 && c->polygons && DP_SYM(ms_lp_start)(c, z, &lam, LAM_COLD)) {
         st = newton(c, z, &lam, max_iter, tol, &iters, e, 0);
+        if (st != 0 && dual_boundary(c, ca, cb, z, &lam)) { /* the dual's first test, before any restart */
+            flags |= DPCBF_FLAG_DUAL_FALLBACK | DPCBF_FLAG_BOUNDARY;
+            eval_kkt(c, z, lam, e);
+            st = 0;
+        }
         if (st != 0) flags |= DPCBF_FLAG_SEGMENT_RESTART;
     }
     if (st != 0) {
