@@ -8,7 +8,8 @@ Pairs: the issue's distribution — 3–8 vertices per shape (independently), ra
 
 Reported per method: the distribution of all timed calls (p50, p99, max), the same over each pair's fastest
 round (max of that: the slowest *input*, free of one-off preemptions of a shared machine), Newton iterations
-(p50, p99, max), and how many solves left the plain Newton path (segment restart, dual fallback, boundary λ,
+(p50, p99, max), and how many solves left the plain Newton path (warm start abandoned for the cold start,
+segment restart, dual fallback, boundary λ,
 not converged). Targets (issue 12): C cold p99 ≤ 15 µs and max ≤ 50 µs.
 """
 
@@ -164,7 +165,8 @@ def render_worst(w: dict[str, Any]) -> list[str]:
            f"{st['n_pairs']} pairs ({w['pairs']['separated']} separated, {w['pairs']['overlapping']} "
            f"overlapping), 3–8 vertices, radii 0.1–3 m, offsets ≤ 5 m, κ {w['kappa_range'][0]:.3g}–"
            f"{w['kappa_range'][1]:.4g}; gradients on. Times in µs: all calls, and (in brackets) each pair's "
-           "fastest round. Fallbacks: segment restart / dual / boundary λ / not converged (counts).", "",
+           "fastest round. Fallbacks (counts): warm start abandoned for the cold start / segment restart / "
+           "dual / boundary λ / not converged.", "",
            "| method | start | p50 | p99 | max | iter p50 / p99 / max | fallbacks |",
            "|---|---|---|---|---|---|---|"]
     for label, blk in (("C harness", w["c"]), ("Python", w["runtime_py"])):
@@ -176,7 +178,8 @@ def render_worst(w: dict[str, Any]) -> list[str]:
             out.append(f"| {label} | {mode} | {_fmt(t['p50_us'])} ({_fmt(b['p50_us'])}) | "
                        f"{_fmt(t['p99_us'])} ({_fmt(b['p99_us'])}) | "
                        f"{_fmt(t['max_us'])} ({_fmt(b['max_us'])}) | "
-                       f"{it['p50']:.0f} / {it['p99']:.0f} / {it['max']:.0f} | {fb['segment_restart']} / "
+                       f"{it['p50']:.0f} / {it['p99']:.0f} / {it['max']:.0f} | {fb['cold_restart']} / "
+                       f"{fb['segment_restart']} / "
                        f"{fb['dual_fallback']} / {fb['boundary']} / {blk[mode]['not_converged']} |")
     out += ["", "warm: from the base pair's (z, λ); pred: from its first-order prediction "
             "(`MinScaling.predicted_warm_start`, eq. 12), moves of 1 % / 0.01 rad.", ""]
