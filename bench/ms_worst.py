@@ -9,8 +9,8 @@ Pairs: the issue's distribution — 3–8 vertices per shape (independently), ra
 Reported per method: the distribution of all timed calls (p50, p99, max), the same over each pair's fastest
 round (max of that: the slowest *input*, free of one-off preemptions of a shared machine), Newton iterations
 (p50, p99, max), and how many solves left the plain Newton path (warm start abandoned for the cold start,
-segment restart, dual fallback, boundary λ,
-not converged). Targets (issue 12): C cold p99 ≤ 15 µs and max ≤ 50 µs.
+segment restart, dual fallback, boundary λ, not converged). Targets (issue 12): C cold p99 ≤ 15 µs and
+max ≤ 50 µs.
 """
 
 from __future__ import annotations
