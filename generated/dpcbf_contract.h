@@ -54,6 +54,7 @@ typedef enum {
 #define DPCBF_FLAG_DUAL_FALLBACK 4 /* Newton failed, dual bracketing fallback taken */
 #define DPCBF_FLAG_BOUNDARY 8 /* dual fallback ended at a boundary lambda */
 #define DPCBF_FLAG_FALLBACK_NOT_PORTED 16 /* a reference port (bench/casadi_vm.py) stopped where the C driver takes its dual fallback; never set by C */
+#define DPCBF_FLAG_SEGMENT_RESTART 32 /* polygons: Newton from the hard-max start failed, restarted on the centre segment (with kappa continuation) */
 #endif /* DPCBF_CONTRACT_SHARED */
 
 /* One alpha* solve (paper problem 8); alpha, z, lam contiguous: a warm start may alias z. */
@@ -77,6 +78,8 @@ typedef struct {
     double *grad_b; /* d alpha / d vb, (nb, 2), or NULL */
     double *dz_a; /* d z / d va, (2, na, 2) row-major, or NULL */
     double *dz_b; /* d z / d vb, (2, nb, 2) row-major, or NULL */
+    double *dlam_a; /* d lambda_A / d va (eq. 12), (na, 2), or NULL: with dz_a/dz_b, the first-order prediction of the next solve's warm start */
+    double *dlam_b; /* d lambda_A / d vb (eq. 12), (nb, 2), or NULL */
     double kappa; /* LogSumExp sharpness of eq. 23 (> 0) */
     double tol; /* scaled KKT tolerance */
     int na; /* vertex count of A, 3 <= na <= N_MAX */

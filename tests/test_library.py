@@ -3,6 +3,8 @@ function it came from and with ``casadi.external`` on the same library (1e-12 re
 
 from __future__ import annotations
 
+import zlib
+
 import casadi as cs
 import numpy as np
 import pytest
@@ -56,7 +58,7 @@ def test_generated_matches_casadi(name: str) -> None:
     lib = load_library(ARTIFACT_OF[name])
     gen = lib.function(name)
     ext = cs.external(name, str(lib.path))
-    rng = np.random.default_rng(abs(hash(name)) % 2**32)
+    rng = np.random.default_rng(zlib.crc32(name.encode()))  # str hash() is salted per process: not a seed
     n_finite = 0
     for _ in range(5):
         x = _inputs(f, rng)
@@ -71,8 +73,8 @@ def test_generated_matches_casadi(name: str) -> None:
             scale = max(1.0, float(np.max(np.abs(r[np.isfinite(r)]), initial=0.0)))
             np.testing.assert_allclose(g, r, rtol=1e-12, atol=1e-12 * scale, err_msg=f"{name} out {k}")
             np.testing.assert_allclose(e, r, rtol=1e-12, atol=1e-12 * scale, err_msg=f"{name} out {k} ext")
-            n_finite += int(np.all(np.isfinite(r)))
-    assert n_finite > 0, f"{name}: no finite outputs, parity check would be vacuous"
+            n_finite += int(np.count_nonzero(np.isfinite(r)))  # e.g. wpoly_prep: ln 0 = −inf on padding edges
+    assert n_finite > 0, f"{name}: no finite output entries, parity check would be vacuous"
 
 
 @pytest.mark.parametrize("artifact", sorted(ARTIFACTS))

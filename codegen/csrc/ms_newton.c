@@ -1,23 +1,21 @@
 /* Solver core of the minimum scaling problem (paper eq. 8): safeguarded Newton on the KKT system (10a–e) with
- * the generated residual/Jacobian, a line search, early exit, warm start, and a globally convergent dual
- * fallback. The entry points and the pair normalisation are in min_scaling.c; min_scaling.h is the interface and codegen/min_scaling.py for the symbolic side.
+ * the generated residual/Jacobian, warm and cold starts and a globally convergent dual fallback. Entry points
+ * and the pair normalisation: min_scaling.c; the symbolic side: codegen/min_scaling.py.
  *
  * Design (measured in tests and benchmarks, not assumed):
- *  - Cold start on the segment between the two centres: F_A − F_B is increasing along it, so a few
- *    regula falsi steps find a point with F_A = F_B (primal feasible for the equality form); λ from the
- *    least-squares fit of λ∇F_A + (1−λ)∇F_B = 0.
- *  - Newton step on (z, λ) by block elimination of N = [[M, c], [cᵀ, 0]] (eq. 12), M floored to be SPD.
- *  - Step acceptance: the full step if it halves the KKT residual (avoids the Maratos effect), otherwise
- *    backtracking on φ(z) = max(F_A, F_B), an exact penalty for the problem when λ ∈ [0, 1]; after a damped
- *    step λ takes the full Newton step or the least-squares multiplier if either lowers the residual.
+ *  - Cold start of two polygons at the exact hard-max (κ → ∞) solution and its LP multiplier (ms_start.c):
+ *    the smooth optimum is within O(1/κ) of it (issue 12: started elsewhere, Newton saw a piecewise-linear
+ *    LSE, λ ran to a bound and ~1 % of pairs needed the dual fallback). If that fails (flag SEGMENT_RESTART),
+ *    and for ellipses: regula falsi for F_A = F_B on the segment between the centres, λ by least squares.
+ *  - A warm start is abandoned at its first damped step (outside the basin) for the cold start.
+ *  - Newton step on (z, λ) by block elimination of N = [[M, c], [cᵀ, 0]] (eq. 12), M floored to be SPD;
+ *    the full step if it halves the KKT residual (no Maratos effect), else backtracking on the exact
+ *    penalty φ(z) = max(F_A, F_B), then λ from the full step or least squares if either lowers the residual.
  *  - Converged: the scaled KKT residual meets tol, or the Newton step shows α accurate to tol·max(1, α)
- *    (step_converged: the residual test is out of floating-point reach for thin or far shapes). Anything
- *    else is reported as not converged, never accepted at a loose floor.
- *  - The pair is normalised (translation to the centres' midpoint, a power-of-two scale, see below) and
- *    pairs with a saturated LSE (κα ≫ 1: far apart or very sharp) are solved by continuation in κ.
- *  - If Newton fails (warm start first retried cold), maximise the concave dual g(λ) = min_z λF_A+(1−λ)F_B
- *    by bracketing on g'(λ) = F_A − F_B with damped Newton inner solves, then polish with Newton (its λ
- *    steps kept inside (0, 1) by a fraction-to-the-boundary rule).
+ *    (step_converged); anything else is not converged, never accepted at a loose floor.
+ *  - Pairs with a saturated LSE (κα ≫ 1) on the segment start: continuation in κ.
+ *  - Last resort: λ at a bound (dual_boundary), else maximise the concave dual g(λ) = min_z λF_A + (1−λ)F_B
+ *    by bracketing g'(λ) = F_A − F_B, then polish with Newton (fraction-to-the-boundary steps for λ).
  */
 #include <math.h>
 #include <string.h>
@@ -26,6 +24,7 @@
 
 #define LAM_EPS 1e-12
 #define LAM_COLD 1e-6 /* cold-start λ stays this far from its bounds */
+#define WARM_ITER 8   /* Newton steps from a warm start before the cold restart (from the hard-max start) */
 #define finite_all dp_all_finite
 
 
@@ -125,19 +124,25 @@ static void take_step(Ctx *c, double z[2], double *lam, const double dz[2], doub
     eval_kkt(c, z, *lam, e);
 }
 
-/* Safeguarded Newton from (z, lam). Returns status; iterations added to *iters. */
-static int newton(Ctx *c, double z[2], double *lam, int max_iter, double tol, int *iters, KktEval *e, int ftb) {
+/* Safeguarded Newton from (z, lam). Returns status; iterations added to *iters. mode bits: 1 the
+ * fraction-to-the-boundary rule for λ (below), 2 a warm start: give up at the first step that needs the
+ * line search (issue 12: the start is then outside Newton's basin, and the hard-max cold start is cheaper
+ * than globalising from there: 8 of 10^4 warm starts at κ ≤ 3000 took 50–90 µs before). */
+static int newton(Ctx *c, double z[2], double *lam, int max_iter, double tol, int *iters, KktEval *e, int mode) {
     eval_kkt(c, z, *lam, e);
     if (!finite_all(e->r, 3) || !finite_all(e->j, 9)) return DPCBF_NON_FINITE;
-    for (int it = 0; it < max_iter; ++it) {
+    for (int it = 0, at_bound = 0; it < max_iter; ++it) {
         if (converged(c, e, *lam, tol)) return DPCBF_OK;
+        /* λ pinned at its clamp: the optimum is at a bound (dual_boundary) or the multiplier is lost */
+        at_bound = (*lam <= 2 * LAM_EPS || *lam >= 1 - 2 * LAM_EPS) ? at_bound + 1 : 0;
+        if (at_bound > 3 && !(mode & 1)) return DPCBF_LINE_SEARCH_FAILED;
         ++*iters;
         double dz[2], dl;
         double pred = newton_step(c, e, dz, &dl);
         if (!isfinite(dz[0]) || !isfinite(dz[1]) || !isfinite(dl)) return DPCBF_NON_FINITE;
-        /* ftb (the polish after the dual fallback, whose λ is accurate): a step that would throw λ out of
+        /* mode 1 (the polish after the dual fallback, whose λ is accurate): a step that would throw λ out of
          * (0, 1) (clamped, the multiplier is lost for good) is shortened to go half way to the bound. */
-        if (ftb && (*lam + dl >= 1.0 || *lam + dl <= 0.0)) {
+        if ((mode & 1) && (*lam + dl >= 1.0 || *lam + dl <= 0.0)) {
             double f = 0.5 * (dl > 0 ? 1.0 - *lam : *lam) / fabs(dl);
             dz[0] *= f; dz[1] *= f; dl *= f; pred *= f * f;
         }
@@ -158,6 +163,7 @@ static int newton(Ctx *c, double z[2], double *lam, int max_iter, double tol, in
         eval_kkt(c, zt, lt, &et);
         int ok = finite_all(et.r, 3) && finite_all(et.j, 9) &&
                  (kkt_norm(c, &et) <= 0.5 * res0 || fmax(et.fa, et.fb) <= phi0 - 1e-4 * pred);
+        if (!ok && (mode & 2)) return DPCBF_LINE_SEARCH_FAILED; /* a warm start outside the basin */
         if (!ok) {
             double t = 1.0;
             int found = 0;
@@ -257,6 +263,24 @@ static int inner_min(Ctx *c, double lam, double z[2], KktEval *e) {
     return 1;
 }
 
+/* Is the optimum at a bound of λ? It is when one shape's own LSE minimiser lies inside the other's level set
+ * (possible because F(c) = ln N/κ > 0, unlike Definition 3; small κα*, overlapping): then λ* ∈ {0, 1}, the
+ * KKT form with both constraints active (Lemma 2) does not hold and Newton cannot converge. Two inner
+ * minimisations (the ends of the dual below); 1 with (z, λ) at the bound. */
+static int dual_boundary(Ctx *c, const double ca[2], const double cb[2], double z[2], double *lam) {
+    KktEval e;
+    double zl[2] = {cb[0], cb[1]}, zh[2] = {ca[0], ca[1]};
+    if (inner_min(c, LAM_EPS, zl, &e) && e.fa - e.fb <= 0) {
+        z[0] = zl[0]; z[1] = zl[1]; *lam = LAM_EPS;
+        return 1;
+    }
+    if (inner_min(c, 1 - LAM_EPS, zh, &e) && e.fa - e.fb >= 0) {
+        z[0] = zh[0]; z[1] = zh[1]; *lam = 1 - LAM_EPS;
+        return 1;
+    }
+    return 0;
+}
+
 /* Dual fallback: bracket the root of g'(λ) = F_A(z(λ)) − F_B(z(λ)), decreasing in λ. */
 static int dual_solve(Ctx *c, const double ca[2], const double cb[2], double z[2], double *lam, int *flags) {
     KktEval e;
@@ -317,8 +341,20 @@ int DP_SYM(ms_solve)(Ctx *c, const double ca[2], const double cb[2], const doubl
     if (warm && finite_all(warm, 3) && warm[2] > 0 && warm[2] < 1) {
         z[0] = warm[0]; z[1] = warm[1]; lam = warm[2];
         flags |= DPCBF_FLAG_WARM;
-        st = newton(c, z, &lam, max_iter, tol, &iters, e, 0);
+        /* A warm start outside Newton's basin (a move of many 1/κ widths at large κ) wanders like a bad cold
+         * start (issue 12: up to 50 steps with long line searches, 0.6 ms): at its first damped step (mode 2)
+         * or past WARM_ITER steps, the hard-max cold start is the better bet. */
+        st = newton(c, z, &lam, max_iter < WARM_ITER ? max_iter : WARM_ITER, tol, &iters, e, 2);
         if (st != 0) flags |= DPCBF_FLAG_COLD_RESTART;
+    }
+    if (st != 0 && c->polygons && DP_SYM(ms_lp_start)(c, z, &lam, LAM_COLD)) {
+        st = newton(c, z, &lam, max_iter, tol, &iters, e, 0);
+        if (st != 0 && dual_boundary(c, ca, cb, z, &lam)) { /* the dual's first test, before any restart */
+            flags |= DPCBF_FLAG_DUAL_FALLBACK | DPCBF_FLAG_BOUNDARY;
+            eval_kkt(c, z, lam, e);
+            st = 0;
+        }
+        if (st != 0) flags |= DPCBF_FLAG_SEGMENT_RESTART;
     }
     if (st != 0) {
         double alpha0 = cold_start(c, ca, cb, z, &lam);
@@ -344,15 +380,19 @@ int DP_SYM(ms_solve)(Ctx *c, const double ca[2], const double cb[2], const doubl
 }
 
 void DP_SYM(ms_eval_sens)(Ctx *c, const double *out, double *ga, double *gb, double *dza, double *dzb,
-                             int want_dz, int kkt_alpha) {
-    double z[2] = {out[1], out[2]}, lam = out[3], dla[2 * NMAX + 5], dlb[2 * NMAX + 5];
+                             double *dla_out, double *dlb_out, int want_dz, int kkt_alpha) {
+    double z[2] = {out[1], out[2]}, lam = out[3], dla_buf[2 * NMAX + 5], dlb_buf[2 * NMAX + 5];
+    double *dla = dla_out ? dla_out : dla_buf, *dlb = dlb_out ? dlb_out : dlb_buf;
     double ka[2 * NMAX + 5], kb[2 * NMAX + 5];
     const double *in[] = {z, &lam, c->tha, c->auxa, c->thb, c->auxb, &c->kappa};
     if (want_dz || kkt_alpha) {
         double *res[] = {kkt_alpha ? ga : ka, kkt_alpha ? gb : kb, dza, dzb, dla, dlb};
         DP_CALL(c->sens, in, res);
     }
-    if (!kkt_alpha) {
+    if (!kkt_alpha && c->polygons && !c->weighted) {
+        DP_SYM(ms_poly_envelope)(c->tha, c->prepa, z, c->kappa, lam, ga);
+        DP_SYM(ms_poly_envelope)(c->thb, c->prepb, z, c->kappa, 1 - lam, gb);
+    } else if (!kkt_alpha) {
         double *res[] = {ga, gb};
         DP_CALL(c->env, in, res);
     }
