@@ -125,8 +125,9 @@ def test_error_carries_path_and_value(tmp_path) -> None:
     (mobile.load_scenario, {"cbf.gamma": 0.3}, "cbf.gamma"),  # γ lives in qp
     (mobile.load_scenario, {"trigger.release": 0.3}, "trigger.release"),
     (franka.load_scenario, {"cbf.smoothing": 0.001}, "cbf.smoothing"),  # 3D has no eq. 42 smoothing
-    # obstacle.velocity is a key since issue 15 (a constant velocity, tests/test_franka_bodies.py)
-    (franka.load_scenario, {"obstacle.omega": [0, 0, 0]}, "obstacle.omega"),
+    # obstacle.velocity and obstacle.omega are keys since issue 15 (sims/franka/motion.py); the box
+    # does not rotate, so an angular velocity is not one
+    (franka.load_scenario, {"obstacle.angular_velocity": [0, 0, 0]}, "obstacle.angular_velocity"),
 ])
 def test_unknown_keys_are_errors(tmp_path, loader, edit, path) -> None:
     shipped = franka.DEFAULT_SCENARIO if loader is franka.load_scenario else mobile.DEFAULT_SCENARIO

@@ -1,8 +1,10 @@
-"""``python -m sims.franka [--no-cbf] [--scenario FILE] [--out DIR] [--duration S]``
+"""``python -m sims.franka [--no-cbf] [--scenario FILE] [--out DIR] [--duration S] [--gif]``
 
 Runs Simulation 2 (paper section VI-B) and writes into DIR (default ``out/franka/cbf`` or
 ``out/franka/nocbf``): ``fig5_scene.png`` (arm, block and cube at t = 0 and 1.2 s, top view of the block
-path and of the reference arc), ``fig6_barrier.png`` (h and d_min over time) and ``metrics.json``.
+path and of the reference arc), ``fig6_barrier.png`` (h and d_min over time), ``bodies_distance.png``
+(every body's signed distance over time, body referee), ``metrics.json`` and, with ``--gif``, ``arm.gif``
+(3D animation of the arm, the block and the obstacles; :mod:`sims.franka.animation`).
 The summary line gives the body referee's verdict (``collided``: every URDF collision body, hand and
 fingers included, and the block) and the block's alone (``collided_block``).
 Exit status 0 on a completed run, whatever the outcome; the outcome is in ``metrics.json``.
@@ -13,6 +15,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import time
 from pathlib import Path
 
 from sims.config import ScenarioError
@@ -25,6 +28,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--scenario", type=Path, default=DEFAULT_SCENARIO, help="scenario JSON file")
     p.add_argument("--out", type=Path, default=None, help="output folder")
     p.add_argument("--duration", type=float, default=None, help="override the scenario duration [s]")
+    p.add_argument("--gif", action="store_true", help="also write a 3D animation of the arm (arm.gif)")
     args = p.parse_args(argv)
     try:
         sc = load_scenario(args.scenario, duration=args.duration)
@@ -33,7 +37,7 @@ def main(argv: list[str] | None = None) -> int:
 
     # Imported here so that --help works without the compiled library or matplotlib.
     from sims.franka.metrics import compute_metrics
-    from sims.franka.plots import figure_barrier, figure_scene
+    from sims.franka.plots import figure_barrier, figure_bodies, figure_scene
     from sims.franka.simulate import simulate
 
     use_cbf = not args.no_cbf
@@ -43,7 +47,15 @@ def main(argv: list[str] | None = None) -> int:
     metrics = compute_metrics(sc, res, scenario_path=str(args.scenario))
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
     written = [out / "metrics.json", figure_scene(sc, res, out / "fig5_scene.png"),
-               figure_barrier(sc, res, out / "fig6_barrier.png")]
+               figure_barrier(sc, res, out / "fig6_barrier.png"),
+               figure_bodies(res, out / "bodies_distance.png")]
+    if args.gif:
+        from sims.franka.animation import animation_gif
+
+        t0, c0 = time.perf_counter(), time.process_time()
+        written.append(animation_gif(sc, res, out / "arm.gif"))
+        print(f"animation rendered in {time.perf_counter() - t0:.1f} s wall, "
+              f"{time.process_time() - c0:.1f} s CPU")
     t = metrics["timing_us"]["total"]
     min_h = metrics["min_h"]["cube"]
     touching = ",".join(metrics["bodies_in_contact"]) or "none"

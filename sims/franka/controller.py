@@ -19,7 +19,8 @@ Pinocchio's frame Jacobians (:mod:`sims.franka.bodies`):
 
    and the row reads ∂α*/∂r·v_b + ∂α*/∂ω·ω_b + ∂α*/∂v·(G_b F + a_b) − α̇0 ≥ −γ (h − ε). For bodies rigid
    to E, J_b = [I, −[r]×] J (eq. 46) and G_b = [I, −[r]×] Λ⁻¹, a_b = [I, −[r]×] ẍ_0 + ω × (ω × r): the
-   eq. 44 form. The obstacles' states enter through their own gradient (constant velocity). The tightening
+   eq. 44 form. The obstacles' states enter through their own gradient (velocity and acceleration of
+   :mod:`sims.franka.motion`). The tightening
    ε = ``h_margin`` (deviation) and the fade-out of a correction where no row is imposed (``fade_time``,
    deviation) are as before. Solved by ``runtime.control.CbfQpController`` (all rows in one QP, 6 inputs,
    OSQP fallback chain; last link a braking wrench Λ(−k_b ẋ) + μ + p).
@@ -41,7 +42,7 @@ from runtime.control import CbfQpController, QpSolution
 from runtime.geometry.polytope import ConvexPolytope
 from runtime.robots.franka import FrankaModel, FrankaTerms
 from sims.franka.bodies import ArmBodies
-from sims.franka.scenario import Scenario
+from sims.franka.scenario import Scenario, StaticBox
 
 #: Braking gain k_b [1/s] of the last fallback link (ẍ = −k_b ẋ).
 BRAKE_GAIN = 20.0
@@ -52,17 +53,15 @@ _ZERO36 = np.zeros((3, 6))
 
 @dataclass(frozen=True)
 class Obstacle:
-    """An obstacle box: name, shape and its pose in W at time t (constant velocity [m/s])."""
+    """An obstacle box: name, shape and its motion in W (:mod:`sims.franka.motion`)."""
 
     name: str
     shape: ConvexPolytope
-    position: Array
-    velocity: Array
+    motion: StaticBox
 
     def at(self, t: float) -> Array:
         """Centre in W at time t [s]."""
-        out: Array = self.position + t * self.velocity
-        return out
+        return self.motion.state(t).position
 
 
 @dataclass(frozen=True)
@@ -119,8 +118,7 @@ class Controller:
     def __init__(self, sc: Scenario, model: FrankaModel, use_cbf: bool = True) -> None:
         self.sc, self.model, self.use_cbf = sc, model, use_cbf
         self.arm = ArmBodies(sc.arm.body_names, sc.block.size)
-        self.obstacles = [Obstacle(o.name, ConvexPolytope.box(*o.size), np.array(o.position, dtype=float),
-                                   np.array(o.velocity, dtype=float)) for o in sc.obstacle_list]
+        self.obstacles = [Obstacle(o.name, ConvexPolytope.box(*o.size), o) for o in sc.obstacle_list]
         self._obs_radius = [float(0.5 * np.linalg.norm(o.size)) for o in sc.obstacle_list]
         tr = sc.trigger
         #: (body index, obstacle index) of every pair, body-major
@@ -154,9 +152,10 @@ class Controller:
         """Pairs whose bounding spheres are within ``arm.prefilter_distance`` (module docstring)."""
         c = self.arm.centres(terms, q)
         lim = self.sc.arm.prefilter_distance
+        centre = [o.at(t) for o in self.obstacles]
         out = []
         for p, (i, j) in enumerate(self.pair_index):
-            gap = float(np.linalg.norm(c[i] - self.obstacles[j].at(t))) - self.arm.bodies[i].radius \
+            gap = float(np.linalg.norm(c[i] - centre[j])) - self.arm.bodies[i].radius \
                 - self._obs_radius[j]
             if gap <= lim:
                 out.append(p)
@@ -179,10 +178,11 @@ class Controller:
         bodies = sorted({self.pair_index[p][0] for p in cand})
         kin = dict(zip(bodies, self.arm.kinematics(terms, q, dq, bodies), strict=True))
         evs: dict[int, tuple[CbfEvaluation, bool]] = {}
+        obs = {j: self.obstacles[j].motion.state(t) for j in {self.pair_index[p][1] for p in cand}}
         for p in cand:
             i, j = self.pair_index[p]
-            k, o = kin[i], self.obstacles[j]
-            ev = self.barriers[p].evaluate(k.pos, k.rot, k.vel, o.at(t), np.eye(3), o.velocity,
+            k, o = kin[i], obs[j]
+            ev = self.barriers[p].evaluate(k.pos, k.rot, k.vel, o.position, np.eye(3), o.velocity,
                                            omega_a=k.omega)
             evs[p] = (ev, self.barriers[p].latched_only)
         t2 = time.perf_counter()
@@ -199,8 +199,8 @@ class Controller:
                 jv = k.jac[:3]
                 drift = BodyRates(k.vel, k.omega, jv @ qdd0 + k.bias)
                 inp = BodyRates(_ZERO36, _ZERO36, jv @ g_common)
-                o = self.obstacles[self.pair_index[p][1]]
-                lf, lg = lie_derivatives(ev, drift, BodyRates(o.velocity, np.zeros(3), np.zeros(3)), inp)
+                o = obs[self.pair_index[p][1]]  # its actual rates: ṙ_o = v_o, ω_o = 0, v̇_o = a_o
+                lf, lg = lie_derivatives(ev, drift, BodyRates(o.velocity, np.zeros(3), o.acceleration), inp)
             rows[p] = PairRow(ev.h, ev.alpha, ev.alpha0, ev.d_min, ev.active, latched, lf, lg)
         if self.use_cbf:
             brake = terms.lam @ (-BRAKE_GAIN * terms.twist) + terms.mu + terms.p

@@ -35,6 +35,7 @@ from sims.config import (
     vector,
 )
 from sims.config.validate import Bounds
+from sims.franka.motion import ObstacleState, obstacle_state
 
 DEFAULT_SCENARIO = Path(__file__).with_name("scenario.json")
 #: Vertices of the largest projection of a box (a hexagon): the N of the default δ = ln(N)/κ (eq. 22).
@@ -76,21 +77,30 @@ def _zero3() -> Vector:
 @dataclass(frozen=True, kw_only=True)
 class StaticBox(Box):
     """An obstacle (section ``obstacle``, entries of ``more_obstacles``): a :class:`Box`, axis-aligned in W,
-    at ``position`` + t·``velocity``.
+    translating from ``position`` with ``velocity`` turning about W z at ``omega`` (closed form in
+    :mod:`sims.franka.motion`; ω = 0: position + t·velocity).
 
     Attributes
     ----------
     position : (3,) array
         Centre in W at t = 0 [m].
     velocity : (3,) array
-        Constant velocity in W [m/s] (default 0: static).
+        Velocity in W at t = 0 [m/s] (default 0: static).
+    omega : float
+        Turn rate of the velocity about W z [rad/s] (default 0: constant velocity; ≠ 0: a circular arc of
+        radius |velocity_xy| / |omega|; the box itself does not rotate).
     name : str
         Name in the metrics (unique; default ``cube``).
     """
 
     position: Vector = vector(3)
     velocity: Vector = dataclasses.field(default_factory=_zero3, metadata={"bounds": Bounds(), "length": 3})
+    omega: float = number(0.0)
     name: str = "cube"
+
+    def state(self, t: float) -> ObstacleState:
+        """Centre, velocity and acceleration in W at time t [s] (:mod:`sims.franka.motion`)."""
+        return obstacle_state(self.position, self.velocity, self.omega, t)
 
 
 #: Guarded body sets of section ``arm``: every body with control authority, or the block alone (the paper).

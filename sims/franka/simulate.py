@@ -113,7 +113,7 @@ def simulate(sc: Scenario, *, use_cbf: bool = True, model: FrankaModel | None = 
     referee = Referee(sc.block.size, obstacles[0].size)
     r_obs = np.eye(3)
     t_all = ref.t
-    obs_pos = np.array([[o.position + tk * o.velocity for o in obstacles] for tk in t_all])
+    obs_pos = np.array([[o.state(float(tk)).position for o in obstacles] for tk in t_all])
 
     pair_log = {k: np.zeros((n, npair)) for k in ("h", "alpha", "alpha0", "d_min", "lf")}
     active, latched = np.zeros((n, npair), dtype=bool), np.zeros((n, npair), dtype=bool)
