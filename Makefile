@@ -63,8 +63,13 @@ sim: build  ## Simulations 1 and 2 with/without the CBF (+ a stress case): figur
 	$(PY) -m sims.mobile --no-cbf --out $(OUT)/mobile/nocbf
 	$(PY) -m sims.mobile --scenario sims/mobile/headon.json --out $(OUT)/mobile/headon_stress
 	$(PY) -m sims.mobile --scenario sims/mobile/headon_latched.json --out $(OUT)/mobile/headon_latched
-	$(PY) -m sims.franka --out $(OUT)/franka/cbf
+	$(PY) -m sims.franka --gif --out $(OUT)/franka/cbf
 	$(PY) -m sims.franka --no-cbf --out $(OUT)/franka/nocbf
+	$(PY) -m sims.franka --scenario sims/franka/moving.json --gif --out $(OUT)/franka/moving
+	$(PY) -m sims.franka --scenario sims/franka/moving.json --no-cbf --out $(OUT)/franka/moving_nocbf
+	$(PY) -m sims.franka --scenario sims/franka/arc.json --out $(OUT)/franka/arc
+	$(PY) -m sims.franka --scenario sims/franka/two_cubes.json --out $(OUT)/franka/two_cubes
+	$(PY) -m sims.franka --scenario sims/franka/tight.json --out $(OUT)/franka/tight
 	$(PY) -m sims.summary $(OUT)
 
 bench: build  ## benchmarks: writes out/bench/bench.json and a table
