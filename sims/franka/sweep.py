@@ -1,0 +1,252 @@
+"""``python -m sims.franka.sweep --out DIR [--workers 2] [--grid split|full] [--duration S]``: the paper's
+parameters of Simulation 2 swept (issue 9 item 5).
+
+Each grid point is one run of the shipped scene (``sims/franka/scenario.json``) with an override merged
+into its data (:func:`sims.config.merge`, as a scenario file's keys override its ``extends`` base):
+
+* ``cbf.padding`` with ``cbf.delta`` = null, i.e. δ = the padding's own containment offset
+  (:func:`runtime.solver.min_scaling.lse_offset`): ln(6)/κ for the paper's uniform LogSumExp (eq. 22), 0 for
+  the edge-length-weighted one — no margin on α0;
+* ``trigger.mode``: eq. 36 (``"centroid"``) or the latch (``"latched"``);
+* ``cbf.kappa`` κ (eq. 23), ``qp.gamma`` γ (eq. 41) [1/s], ``cbf.tau`` τ (eq. 37) [1/m].
+
+Every other setting stays at the shipped value (``cbf.h_margin`` 0.05, ``cbf.hull_tol`` 5e-3, every body
+guarded, 1 kHz, 4 s, the QP's weights, box and slack costs), so the sweep isolates the paper's parameters.
+
+Grids: ``full`` is padding × trigger × κ ∈ {50, 100, 300, 1000, 3000} × γ ∈ {0.5, 1, 5} × τ ∈ {5, 10, 20}
+(180 runs); ``split`` (default; one run takes ≈ 18 s wall on the shared machine) runs that κ × γ × τ grid
+for the weighted padding with the latch only and κ ∈ {100, 1000} × γ ∈ {1, 5} × τ = 10 for the other
+three (padding, trigger) combinations (57 runs).
+
+Writes ``records.jsonl`` (one record per run, appended as runs finish, see :func:`run_point`),
+``summary.md`` and ``sweep.png`` (:mod:`sims.franka.sweep_report`) into DIR. Runs go on a Dask
+``LocalCluster`` of ``workers`` processes (0: in this process); a run that raises is recorded with its
+error and never stops the sweep.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import sys
+import time
+import traceback
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+from runtime.errors import InvalidParameterError
+from sims.franka.scenario import DEFAULT_SCENARIO
+
+KAPPAS = (50.0, 100.0, 300.0, 1000.0, 3000.0)
+GAMMAS = (0.5, 1.0, 5.0)
+TAUS = (5.0, 10.0, 20.0)
+PADDINGS = ("uniform", "weighted")
+TRIGGERS = ("centroid", "latched")
+GRIDS = ("split", "full")
+#: The (padding, trigger) combination that gets the whole κ × γ × τ grid in the ``split`` grid.
+FULL_COMBINATION = ("weighted", "latched")
+REDUCED = {"kappa": (100.0, 1000.0), "gamma": (1.0, 5.0), "tau": (10.0,)}
+
+
+@dataclass(frozen=True)
+class GridPoint:
+    """One setting of the sweep: padding (δ = its own offset), trigger, κ [1/m], γ [1/s], τ [1/m]."""
+
+    padding: str
+    trigger: str
+    kappa: float
+    gamma: float
+    tau: float
+
+    def __post_init__(self) -> None:
+        if self.padding not in PADDINGS:
+            raise InvalidParameterError(f"padding must be one of {PADDINGS}", padding=self.padding)
+        if self.trigger not in TRIGGERS:
+            raise InvalidParameterError(f"trigger must be one of {TRIGGERS}", trigger=self.trigger)
+        for name in ("kappa", "gamma", "tau"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not v > 0 or v == float("inf"):
+                raise InvalidParameterError(f"{name} must be a finite number > 0", **{name: v})
+
+    @property
+    def name(self) -> str:
+        return f"{self.padding}-{self.trigger}-k{self.kappa:g}-g{self.gamma:g}-t{self.tau:g}"
+
+    def overrides(self) -> dict[str, Any]:
+        """The scenario keys this point sets (``delta`` null: the padding's own offset, no margin)."""
+        return {"cbf": {"padding": self.padding, "delta": None, "kappa": self.kappa, "tau": self.tau},
+                "trigger": {"mode": self.trigger}, "qp": {"gamma": self.gamma}}
+
+
+def product(paddings: Sequence[str], triggers: Sequence[str], kappas: Sequence[float],
+            gammas: Sequence[float], taus: Sequence[float]) -> list[GridPoint]:
+    """Every combination, in the order padding, trigger, κ, γ, τ."""
+    return [GridPoint(p, tr, float(k), float(g), float(t))
+            for p, tr, k, g, t in itertools.product(paddings, triggers, kappas, gammas, taus)]
+
+
+def grid(kind: str = "split") -> list[GridPoint]:
+    """The ``full`` or ``split`` grid of the module docstring."""
+    if kind == "full":
+        return product(PADDINGS, TRIGGERS, KAPPAS, GAMMAS, TAUS)
+    if kind != "split":
+        raise InvalidParameterError(f"grid must be one of {GRIDS}", grid=kind)
+    out = product([FULL_COMBINATION[0]], [FULL_COMBINATION[1]], KAPPAS, GAMMAS, TAUS)
+    for p, tr in itertools.product(PADDINGS, TRIGGERS):
+        if (p, tr) != FULL_COMBINATION:
+            out += product([p], [tr], REDUCED["kappa"], REDUCED["gamma"], REDUCED["tau"])
+    return out
+
+
+_REFERENCES: dict[str, Any] = {}  # per process: the joint reference depends on robot, task, dt, duration
+
+
+def _reference(sc: Any, data: dict[str, Any], model: Any) -> Any:
+    from sims.franka.reference import joint_reference
+
+    key = json.dumps({k: data.get(k) for k in ("robot", "task", "dt", "duration")}, sort_keys=True)
+    if key not in _REFERENCES:
+        _REFERENCES[key] = joint_reference(sc, model)
+    return _REFERENCES[key]
+
+
+def run_point(point: GridPoint, scenario: str = str(DEFAULT_SCENARIO),
+              duration: float | None = None) -> dict[str, Any]:
+    """One run and its record; an exception is recorded under ``error``, not raised.
+
+    Record keys: the point's fields, ``delta`` (the offset used), ``h_margin``, ``hull_tol`` and
+    ``duration`` [s] (as run), ``collided`` (any body, the body referee), ``collided_block``,
+    ``bodies_in_contact``, ``closest_body`` and ``min_distance`` [m] (of any body), ``min_distance_block``
+    [m], ``body_min_distance`` (per body [m]), ``min_h_imposed`` (null if never imposed),
+    ``negative_activations`` (activations starting with h < 0), ``negative_h_active_steps`` (imposed
+    pair-steps with h < 0), ``cbf_imposed_steps``, ``cbf_violations`` and ``cbf_min_realized`` [1/s]
+    (realized ḣ + γh, :mod:`sims.cbf_condition`), ``relaxed_steps`` (hard QP infeasible), ``qp_failures``,
+    ``final_tracking_error`` and ``tracking_rms`` [m], ``step_p50_us`` (controller step median [µs]),
+    ``wall_time_s``.
+    """
+    from runtime.robots.franka import FrankaModel
+    from sims.config import build, merge, read_scenario
+    from sims.franka.metrics import compute_metrics
+    from sims.franka.scenario import Scenario
+    from sims.franka.simulate import simulate
+
+    base: dict[str, Any] = {**asdict(point), "name": point.name}
+    try:
+        data = merge(read_scenario(scenario), point.overrides())
+        if duration is not None:
+            data = merge(data, {"duration": duration})
+        sc = build(Scenario, data, file=f"<sweep {point.name}>")
+        model = FrankaModel()
+        m = compute_metrics(sc, simulate(sc, model=model, reference=_reference(sc, data, model)), scenario)
+    except Exception as e:  # noqa: BLE001 - a failed run is a result, recorded with its error
+        return {**base, "error": "".join(traceback.format_exception_only(type(e), e)).strip()}
+    cond = m["cbf_condition"]
+    min_h = [v for v in m["min_h"].values() if v is not None]
+    return {
+        **base, "delta": sc.alpha0.delta, "h_margin": sc.cbf.h_margin, "hull_tol": sc.cbf.hull_tol,
+        "duration": sc.duration,
+        "collided": m["collided"], "collided_block": m["collided_block"],
+        "bodies_in_contact": m["bodies_in_contact"], "closest_body": m["closest_body"],
+        "min_distance": m["min_distance_any_body"],
+        "min_distance_block": m["bodies"]["block"]["min_distance"],
+        "body_min_distance": {b: v["min_distance"] for b, v in m["bodies"].items()},
+        "min_h_imposed": min(min_h) if min_h else None,
+        "negative_activations": len(m["negative_activations"]),
+        "negative_h_active_steps": m["negative_h_active_steps"],
+        "cbf_imposed_steps": cond["imposed_steps"], "cbf_violations": cond["violations"],
+        "cbf_min_realized": cond["min_realized"],
+        "relaxed_steps": m["statuses"].get("relaxed", 0), "qp_failures": m["qp_failures"],
+        "final_tracking_error": m["final_tracking_error"], "tracking_rms": m["tracking_rms"],
+        "step_p50_us": m["timing_us"]["total"].get("p50"), "wall_time_s": m["wall_time_s"],
+    }
+
+
+def run_sweep(points: Sequence[GridPoint], *, workers: int = 2, scenario: str = str(DEFAULT_SCENARIO),
+              duration: float | None = None,
+              sink: Callable[[dict[str, Any]], None] | None = None) -> list[dict[str, Any]]:
+    """Records of every point, in the order of ``points``; ``sink`` gets each one as it finishes."""
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 0:
+        raise InvalidParameterError("workers must be an integer >= 0", workers=workers)
+    if not points:
+        raise InvalidParameterError("points must not be empty", points=list(points))
+    done: dict[str, dict[str, Any]] = {}
+
+    def take(rec: dict[str, Any]) -> None:
+        done[rec["name"]] = rec
+        if sink:
+            sink(rec)
+
+    if workers == 0:
+        for p in points:
+            take(run_point(p, scenario, duration))
+    else:
+        from dask.distributed import Client, LocalCluster, as_completed
+
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,  # type: ignore[no-untyped-call]
+                               dashboard_address=None)
+        client = Client(cluster)  # type: ignore[no-untyped-call]
+        try:
+            futs = {client.submit(run_point, p, scenario, duration, key=f"sweep-{p.name}", pure=False): p
+                    for p in points}
+            for f in as_completed(futs):  # type: ignore[no-untyped-call]
+                try:
+                    take(f.result())
+                except Exception as e:  # noqa: BLE001 - a lost worker: record the point, keep going
+                    take({**asdict(futs[f]), "name": futs[f].name, "error": f"{type(e).__name__}: {e}"})
+        finally:
+            client.close()  # type: ignore[no-untyped-call]
+            cluster.close()
+    return [done[p.name] for p in points]
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m sims.franka.sweep", description=__doc__.split("\n\n")[0])
+    p.add_argument("--out", type=Path, required=True, help="output folder")
+    p.add_argument("--workers", type=int, default=2, help="Dask worker processes (0: in this process)")
+    p.add_argument("--grid", choices=GRIDS, default="split", help="which grid (module docstring)")
+    p.add_argument("--duration", type=float, default=None, help="override the scenario duration [s]")
+    p.add_argument("--scenario", type=Path, default=DEFAULT_SCENARIO, help="base scenario file")
+    for name, vals in (("padding", PADDINGS), ("trigger", TRIGGERS)):
+        p.add_argument(f"--{name}", nargs="+", choices=vals, default=None, help=f"restrict the grid's {name}")
+    for name in ("kappa", "gamma", "tau"):
+        p.add_argument(f"--{name}", nargs="+", type=float, default=None, help=f"restrict the grid's {name}")
+    args = p.parse_args(argv)
+    if args.workers < 0:
+        p.error(f"--workers must be >= 0, got {args.workers}")
+    points = [g for g in grid(args.grid) if all(
+        getattr(args, k) is None or getattr(g, k) in getattr(args, k)
+        for k in ("padding", "trigger", "kappa", "gamma", "tau"))]
+    if not points:
+        p.error("the restrictions leave no grid point")
+    from sims.franka.sweep_report import write_report
+
+    args.out.mkdir(parents=True, exist_ok=True)
+    path = args.out / "records.jsonl"
+    path.write_text("")
+    t0 = time.perf_counter()
+
+    def sink(rec: dict[str, Any]) -> None:
+        with path.open("a") as fh:
+            fh.write(json.dumps(rec) + "\n")
+        print(f"{rec['name']}: " + (rec["error"] if "error" in rec else
+                                    f"collided={rec['collided']} min_distance={rec['min_distance']:.4f} m "
+                                    f"({rec['closest_body']}) wall={rec['wall_time_s']:.1f} s"),
+              file=sys.stderr, flush=True)
+
+    recs = run_sweep(points, workers=args.workers, scenario=str(args.scenario), duration=args.duration,
+                     sink=sink)
+    path.write_text("".join(json.dumps(r) + "\n" for r in recs))  # grid order
+    wall = time.perf_counter() - t0
+    restricted = len(points) < len(grid(args.grid))
+    label = f"{args.grid}, restricted" if restricted else args.grid
+    for w in write_report(recs, args.out, grid=label, wall_time_s=wall, workers=args.workers):
+        print(f"wrote {w}")
+    print(f"wrote {path} ({len(recs)} runs, {wall:.0f} s wall)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
