@@ -36,6 +36,13 @@ def hook_ms_worst(quick: bool, work_dir: Path) -> dict[str, Any]:
     return _hook(lambda: bench_worst(QUICK_WORST if quick else WorstSettings(), work_dir))
 
 
+def hook_high_kappa(quick: bool, work_dir: Path) -> dict[str, Any]:
+    """α* at κ = 1000, C and Python, cold and warm, N = 4 / 8 (``min_scaling_bench.bench_high_kappa``)."""
+    from bench.min_scaling_bench import QUICK, MinScalingSettings, bench_high_kappa
+
+    return _hook(lambda: bench_high_kappa(QUICK if quick else MinScalingSettings(), work_dir))
+
+
 def hook_cbf2d(quick: bool) -> dict[str, Any]:
     """Per-call time of ``DirectionalProjectionCbf2D.evaluate`` (``bench.cbf_bench.bench_cbf2d``)."""
     from bench.cbf_bench import bench_cbf2d
@@ -100,6 +107,7 @@ def run(out: Path, quick: bool) -> dict[str, Any]:
     res: dict[str, Any] = {"meta": _meta(quick)}
     t0 = time.perf_counter()
     res["min_scaling"] = bench_min_scaling(QUICK if quick else MinScalingSettings(), out / "work")
+    res["ms_kappa1000"] = hook_high_kappa(quick, out / "work")
     res["ms_worst"] = hook_ms_worst(quick, out / "work")
     res["cbf2d"] = hook_cbf2d(quick)
     res["cbf3d"] = hook_cbf3d(quick)

@@ -1,4 +1,6 @@
-"""α* + gradients of polygon pairs (N = 4, 6, 8 for both shapes, κ = 20): every method on the same pairs.
+"""α* + gradients of polygon pairs (N = 4, 6, 8 for both shapes, κ = 20): every method on the same pairs;
+and the runtime alone (C harness and Python, cold and warm) at κ = 1000 on the N = 4 and 8 pairs
+(:func:`bench_high_kappa`, issue 9 item 6).
 
 Methods (each records per-case results and per-call wall times; :mod:`bench.ms_aggregate` summarises):
 
@@ -20,7 +22,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -103,14 +105,14 @@ def _kkt_probes(cases: list[PairCase], runtime: list[dict[str, Any]], st: MinSca
 
 
 def run_c(cases: list[PairCase], runtime: list[dict[str, Any]], st: MinScalingSettings,
-          work_dir: Path) -> dict[str, Any]:
-    """(b) The C harness; the KKT probe point is each base pair's solution."""
+          work_dir: Path, *, kkt: bool = True, name: str = "cases.txt") -> dict[str, Any]:
+    """(b) The C harness; the KKT probe point is each base pair's solution (``kkt`` False: no probe)."""
     from runtime.native.library import load_library
 
     exe, cmd = compile_harness(work_dir)
-    path = work_dir / "cases.txt"
+    path = work_dir / name
     n_max = load_library().n_max
-    probes, note = _kkt_probes(cases, runtime, st, n_max)
+    probes, note = _kkt_probes(cases, runtime, st, n_max) if kkt else (None, "no KKT probe requested")
     write_cases(path, cases, probes, rounds=st.c_rounds, warmup=st.c_warmup, kappa=st.kappa,
                 max_iter=st.max_iter, tol=st.tol, n_max=n_max, kkt_batch=st.kkt_batch)
     out = run_harness(exe, path)
@@ -222,3 +224,25 @@ def bench_min_scaling(st: MinScalingSettings, work_dir: Path) -> dict[str, Any]:
         "wall_time_s": time.perf_counter() - t0,
         **summarize(cases, methods),
     }
+
+
+HIGH_KAPPA = 1000.0  # issue 9 item 6: the cost of α* at κ = 1000
+HIGH_KAPPA_SIZES = (4, 8)
+
+
+def bench_high_kappa(st: MinScalingSettings, work_dir: Path) -> dict[str, Any]:
+    """The runtime at κ = :data:`HIGH_KAPPA` on the N = 4 and 8 pairs of ``st`` (same seed, same pairs as
+    the κ = 20 rows): C harness and Python, cold and warm, with gradients; ``by_n`` as in
+    :func:`bench_min_scaling` (reference solvers and targets left out)."""
+    from bench.ms_aggregate import summarize
+
+    work_dir.mkdir(parents=True, exist_ok=True)
+    hs = replace(st, kappa=HIGH_KAPPA, sizes=tuple(n for n in st.sizes if n in HIGH_KAPPA_SIZES))
+    cases = make_cases(hs.sizes, hs.per_kind, hs.seed)
+    t0 = time.perf_counter()
+    runtime = run_runtime(cases, hs)
+    errors: dict[str, str] = {}
+    c = _guard(lambda: run_c(cases, runtime, hs, work_dir, kkt=False, name="cases_kappa1000.txt"), errors,
+               "c")
+    by_n = summarize(cases, {"runtime_py": runtime, "c": c})["by_n"]
+    return {"settings": asdict(hs), "by_n": by_n, "errors": errors, "wall_time_s": time.perf_counter() - t0}

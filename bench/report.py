@@ -25,12 +25,12 @@ def _table(head: list[str], rows: list[list[str]]) -> list[str]:
             *["| " + " | ".join(r) + " |" for r in rows], ""]
 
 
-def _runtime_rows(by_n: dict[str, Any]) -> list[list[str]]:
+def _runtime_rows(by_n: dict[str, Any], label: str = "") -> list[list[str]]:
     rows = []
     for n, g in by_n.items():
         for m in ("cold", "warm"):
             c, py, it, fl = (g["c"] or {}).get(m), g["runtime_py"][m], g["iterations"][m], g["flags"][m]
-            rows.append([n, m, _us(c), _us(c, "p99_us"), _us(py), _us(py, "p99_us"),
+            rows.append([n + label, m, _us(c), _us(c, "p99_us"), _us(py), _us(py, "p99_us"),
                          _x(g["ratios"][f"python_over_c_{m}"]), f"{it['mean']:.1f}", f"{it['p99']:.0f}",
                          f"{100 * fl['cold_restart']:.0f} / {100 * fl['dual_fallback']:.0f}",
                          str(g["not_converged"][m])])
@@ -126,8 +126,18 @@ def render(res: dict[str, Any]) -> str:
            f"α* + gradients, κ = {st['kappa']:g}, N vertices for both shapes, {st['per_kind']} separated + "
            f"{st['per_kind']} overlapping pairs per N; times in µs per call (median, p99).", ""]
     out += ["## Runtime: C harness vs Python (`MinScalingSolver.polygons`)", ""]
+    hk = res.get("ms_kappa1000") or {}
+    high = _runtime_rows(hk["by_n"], f", κ = {hk['settings']['kappa']:g}") if "by_n" in hk else []
     out += _table(["N", "start", "C med", "C p99", "Py med", "Py p99", "Py/C", "iter mean", "iter p99",
-                   "% cold restart / dual", "not conv."], _runtime_rows(by_n))
+                   "% cold restart / dual", "not conv."], _runtime_rows(by_n) + high)
+    if "error" in hk:
+        out += [f"κ = 1000 rows: error: {hk['error']}", ""]
+    elif hk.get("errors"):
+        failed = "; ".join(f"{k}: {v}" for k, v in hk["errors"].items())
+        out += [f"κ = 1000 rows, methods that failed: {failed}", ""]
+    elif high:
+        out += [f"Rows marked κ = {hk['settings']['kappa']:g}: the same N = 4 / 8 pairs at κ = 1000 "
+                "(issue 9 item 6), runtime only.", ""]
     out += ["## Reference solvers (α* only except the VM; ratios vs the runtime's cold Python call)", ""]
     out += _table(["N", "VM cold", "VM warm", "VM/rt", "KKT eval VM/C", "IPOPT med (p99)", "IPOPT/rt",
                    "Clarabel med (p99)", "Clarabel/rt", "(solver-timed)", "SCS med (p99)", "SCS/rt",

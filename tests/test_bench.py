@@ -95,6 +95,16 @@ def test_quick_run_writes_json_and_markdown(quick_run):
     assert w["c"]["cold"]["not_converged"] == 0 and w["runtime_py"]["cold"]["not_converged"] == 0
     assert w["c"]["cold"]["time"]["n_pairs"] == w["settings"]["n_pairs"]
     assert "α* worst case" in md and "pred (C)" in md
+    hk = res["ms_kappa1000"]  # issue 9 item 6: the runtime at κ = 1000, C and Python, N = 4 / 8
+    assert "error" not in hk and hk["errors"] == {}, hk
+    assert hk["settings"]["kappa"] == 1000.0 and set(hk["by_n"]) == {"4", "8"}
+    for g in hk["by_n"].values():
+        for method in ("runtime_py", "c"):
+            for mode in ("cold", "warm"):
+                assert g[method][mode]["n"] > 0 and math.isfinite(g[method][mode]["median_us"])
+        assert g["not_converged"] == {"cold": 0, "warm": 0}
+        assert g["c"]["agreement"]["max_abs_dalpha"] <= 1e-12 and g["c"]["same_iterations"]
+    assert "| 8, κ = 1000 | cold |" in md and "| 4, κ = 1000 | warm |" in md
 
 
 def test_quick_run_methods_agree(quick_run):
