@@ -11,7 +11,7 @@ import pytest
 from runtime.errors import InvalidParameterError
 from sims.franka.scenario import DEFAULT_SCENARIO
 from sims.franka.sweep import GridPoint, grid, main, run_point, run_sweep
-from sims.franka.sweep_report import COLUMNS, best
+from sims.franka.sweep_report import COLUMNS, best, shallowest, summary
 
 RECORD_KEYS = {
     "padding", "trigger", "kappa", "gamma", "tau", "name", "delta", "h_margin", "hull_tol", "duration",
@@ -61,6 +61,9 @@ def test_tiny_sweep_writes_its_outputs(tmp_path: Path) -> None:
     table = [line for line in md.splitlines() if line.startswith("| ")]
     assert table[0] == "| " + " | ".join(COLUMNS) + " |" and len(table) == 1 + len(recs)
     assert (out / "sweep.png").read_bytes()[:4] == b"\x89PNG"
+    assert json.loads((out / "sweep_meta.json").read_text())["workers"] == 0
+    (out / "summary.md").unlink()
+    assert main(["--out", str(out), "--report-only"]) == 0 and (out / "summary.md").read_text() == md
 
 
 def test_a_failing_run_is_recorded_not_raised(tmp_path: Path) -> None:
@@ -80,6 +83,20 @@ def test_best_prefers_clear_then_nonnegative_h_then_fewest_violations() -> None:
     assert best(recs[:2])["name"] == "neg"  # type: ignore[index]  # no clear run with h >= 0
     assert best(recs[:1]) is None
     assert best([{"name": "x", "error": "boom"}]) is None
+    assert shallowest(recs)["name"] == "hit"  # type: ignore[index]
+
+
+def test_summary_says_when_no_setting_keeps_every_body_clear() -> None:
+    base = {"padding": "weighted", "trigger": "latched", "kappa": 100.0, "gamma": 5.0, "tau": 10.0,
+            "delta": 0.0, "h_margin": 0.05, "hull_tol": 0.005, "duration": 4.0, "closest_body": "block",
+            "min_distance_block": -0.02, "negative_activations": 0, "cbf_imposed_steps": 10,
+            "cbf_min_realized": -1.0, "final_tracking_error": 0.0, "step_p50_us": 1000.0}
+    recs = [{**base, **_rec("a", True, -0.1, 3, -0.02)}, {**base, **_rec("b", True, -0.2, 1, -0.01)}]
+    md = summary(recs, grid="split", wall_time_s=1.0, workers=0)
+    assert "No paper-parameter setting keeps every body clear" in md and "Shallowest contact: b" in md
+    assert "Every body clear in 0 of 2 runs" in md
+    md = summary([{**recs[0], "collided": False}, recs[1]], grid="split", wall_time_s=1.0, workers=0)
+    assert "Best honest setting: a" in md and "Every body clear in 1 of 2 runs" in md
 
 
 @pytest.mark.parametrize("kwargs", [{"padding": "paper"}, {"trigger": "always"}, {"kappa": 0.0},

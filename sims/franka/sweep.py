@@ -1,5 +1,5 @@
 """``python -m sims.franka.sweep --out DIR [--workers 2] [--grid split|full] [--duration S]``: the paper's
-parameters of Simulation 2 swept (issue 9 item 5).
+parameters of Simulation 2 swept (issue 9 item 5). ``--report-only`` rewrites the report of DIR.
 
 Each grid point is one run of the shipped scene (``sims/franka/scenario.json``) with an override merged
 into its data (:func:`sims.config.merge`, as a scenario file's keys override its ``extends`` base):
@@ -19,9 +19,9 @@ for the weighted padding with the latch only and κ ∈ {100, 1000} × γ ∈ {1
 three (padding, trigger) combinations (57 runs).
 
 Writes ``records.jsonl`` (one record per run, appended as runs finish, see :func:`run_point`),
-``summary.md`` and ``sweep.png`` (:mod:`sims.franka.sweep_report`) into DIR. Runs go on a Dask
-``LocalCluster`` of ``workers`` processes (0: in this process); a run that raises is recorded with its
-error and never stops the sweep.
+``sweep_meta.json`` (grid, wall time [s], workers), ``summary.md`` and ``sweep.png``
+(:mod:`sims.franka.sweep_report`) into DIR. Runs go on a Dask ``LocalCluster`` of ``workers`` processes
+(0: in this process); a run that raises is recorded with its error and never stops the sweep.
 """
 
 from __future__ import annotations
@@ -213,7 +213,13 @@ def main(argv: list[str] | None = None) -> int:
         p.add_argument(f"--{name}", nargs="+", choices=vals, default=None, help=f"restrict the grid's {name}")
     for name in ("kappa", "gamma", "tau"):
         p.add_argument(f"--{name}", nargs="+", type=float, default=None, help=f"restrict the grid's {name}")
+    p.add_argument("--report-only", action="store_true",
+                   help="rewrite summary.md and sweep.png from DIR/records.jsonl and DIR/sweep_meta.json")
     args = p.parse_args(argv)
+    from sims.franka.sweep_report import write_report
+
+    if args.report_only:
+        return _report_only(p, args.out)
     if args.workers < 0:
         p.error(f"--workers must be >= 0, got {args.workers}")
     points = [g for g in grid(args.grid) if all(
@@ -221,8 +227,6 @@ def main(argv: list[str] | None = None) -> int:
         for k in ("padding", "trigger", "kappa", "gamma", "tau"))]
     if not points:
         p.error("the restrictions leave no grid point")
-    from sims.franka.sweep_report import write_report
-
     args.out.mkdir(parents=True, exist_ok=True)
     path = args.out / "records.jsonl"
     path.write_text("")
@@ -242,9 +246,27 @@ def main(argv: list[str] | None = None) -> int:
     wall = time.perf_counter() - t0
     restricted = len(points) < len(grid(args.grid))
     label = f"{args.grid}, restricted" if restricted else args.grid
-    for w in write_report(recs, args.out, grid=label, wall_time_s=wall, workers=args.workers):
+    meta = {"grid": label, "wall_time_s": wall, "workers": args.workers}
+    (args.out / "sweep_meta.json").write_text(json.dumps(meta) + "\n")
+    for w in write_report(recs, args.out, **meta):
         print(f"wrote {w}")
     print(f"wrote {path} ({len(recs)} runs, {wall:.0f} s wall)")
+    return 0
+
+
+def _report_only(p: argparse.ArgumentParser, out: Path) -> int:
+    from sims.franka.sweep_report import write_report
+
+    try:
+        recs = [json.loads(line) for line in (out / "records.jsonl").read_text().splitlines() if line]
+        meta = json.loads((out / "sweep_meta.json").read_text())
+    except (OSError, ValueError) as e:
+        p.error(f"--report-only needs {out}/records.jsonl and {out}/sweep_meta.json: {e}")
+    if not recs:
+        p.error(f"--report-only: {out}/records.jsonl has no records")
+    for w in write_report(recs, out, grid=meta["grid"], wall_time_s=meta["wall_time_s"],
+                          workers=meta["workers"]):
+        print(f"wrote {w}")
     return 0
 
 

@@ -7,7 +7,8 @@ infeasible, step = median controller step [ms].
 
 The *best honest setting* (:func:`best`): among the runs where no body touches, those with h ≥ 0 at every
 imposed step if any has it, then the fewest realized-condition violations, then the fewest relaxed steps,
-then the largest clearance. The figure: min distance of any body vs κ, one panel per τ, one line per
+then the largest clearance; if every run has a contact, the summary names the shallowest one
+(:func:`shallowest`) instead. The figure: min distance of any body vs κ, one panel per τ, one line per
 (padding, trigger, γ); a filled marker is a run with every body clear, a cross a run with contact.
 """
 
@@ -38,6 +39,12 @@ def best(records: Sequence[dict[str, Any]]) -> dict[str, Any] | None:
     return min(pool, key=lambda r: (r["cbf_violations"], r["relaxed_steps"], -r["min_distance"]))
 
 
+def shallowest(records: Sequence[dict[str, Any]]) -> dict[str, Any] | None:
+    """The run whose closest body came nearest to staying clear (largest min distance), or None."""
+    ok = _ok(records)
+    return max(ok, key=lambda r: r["min_distance"]) if ok else None
+
+
 def _f(v: float | None, fmt: str) -> str:
     return "–" if v is None else format(v, fmt)
 
@@ -54,6 +61,12 @@ def row(r: dict[str, Any]) -> list[str]:
         f"{r['cbf_violations']} / {r['cbf_imposed_steps']} ({_f(r['cbf_min_realized'], '.3g')})",
         str(r["relaxed_steps"]), f"{100 * r['final_tracking_error']:.1f}",
         _f(None if r["step_p50_us"] is None else r["step_p50_us"] / 1000, ".2f")]
+
+
+def _brief(r: dict[str, Any]) -> str:
+    return (f"(closest {r['closest_body']} {100 * r['min_distance']:+.2f} cm, min h imposed "
+            f"{_f(r['min_h_imposed'], '+.3f')}, {r['cbf_violations']} CBF violations, {r['relaxed_steps']} "
+            "relaxed steps)")
 
 
 def summary(records: Sequence[dict[str, Any]], *, grid: str, wall_time_s: float, workers: int) -> str:
@@ -74,11 +87,12 @@ def summary(records: Sequence[dict[str, Any]], *, grid: str, wall_time_s: float,
     ]
     b = best(records)
     if b is None:
-        lines.append("No paper-parameter setting keeps every body clear.")
+        lines.append("**No paper-parameter setting keeps every body clear.**")
+        s = shallowest(records)
+        if s is not None:
+            lines.append(f"Shallowest contact: {s['name']} {_brief(s)}.")
     else:
-        lines.append(f"Best honest setting: {b['name']} (closest {b['closest_body']} "
-                     f"{100 * b['min_distance']:+.2f} cm, min h imposed {_f(b['min_h_imposed'], '+.3f')}, "
-                     f"{b['cbf_violations']} CBF violations, {b['relaxed_steps']} relaxed steps).")
+        lines.append(f"Best honest setting: {b['name']} {_brief(b)}.")
     lines += ["", "| " + " | ".join(COLUMNS) + " |", "|" + "---|" * len(COLUMNS)]
     lines += ["| " + " | ".join(row(r)) + " |" for r in records]
     return "\n".join(lines) + "\n"
