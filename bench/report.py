@@ -37,7 +37,7 @@ def _runtime_rows(by_n: dict[str, Any], label: str = "") -> list[list[str]]:
         c = g["c"] or {}
         if "pred" in c:  # C only: the predicted warm start (issue 12)
             it = c["pred_iterations"]
-            rows.append([n, "pred (C)", _us(c["pred"]), _us(c["pred"], "p99_us"), "–", "–", "–",
+            rows.append([n + label, "pred (C)", _us(c["pred"]), _us(c["pred"], "p99_us"), "–", "–", "–",
                          f"{it['mean']:.1f}", f"{it['p99']:.0f}", "–", "–"])
     return rows
 

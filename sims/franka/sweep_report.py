@@ -132,9 +132,14 @@ def figure(records: Sequence[dict[str, Any]], path: Path) -> Path:
         ax.set_title(f"τ = {tau:g} 1/m")
         ax.grid(alpha=0.3)
     axes[0][0].set_ylabel("min distance, any body [cm] (x = contact)")
-    axes[0][-1].legend(fontsize=6, loc="lower right")
+    labelled: dict[str, Any] = {}
+    for ax in axes[0]:
+        for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
+            labelled.setdefault(lab, h)
+    fig.legend(list(labelled.values()), list(labelled), fontsize=7, loc="center left",
+               bbox_to_anchor=(1.0, 0.5), frameon=False)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    fig.savefig(path, dpi=120, bbox_inches="tight")
     plt.close(fig)
     return path
 
