@@ -122,9 +122,9 @@ def markdown(report: dict[str, Any], figures: Sequence[str] = ()) -> str:
                      f"{_f(s['time_stopped_s'])} | {fb} | {s['negative_activation_runs']} | "
                      f"{_f(s['step_us_median'], '.0f')} / {_f(s['step_us_p99'], '.0f')} |")
     lines += ["", "## Collision rate by velocity noise", "",
-              "Noise on the relative velocity the barrier sees (`sims/eval/noise.py`): σ = 5, 10, 20 % of "
-              "the relative speed, and a bias that underestimates the closing speed by 20 %. The backup of "
-              "the `*_gk` methods predicts from the true motion.", "",
+              "Noise on the obstacle velocity the controller perceives (`sims/eval/noise.py`): σ = 5, 10, "
+              "20 % of the relative speed, and a bias that underestimates the closing speed by 20 %. The "
+              "barriers and the backup of the `*_gk` methods see the same perceived velocity.", "",
               "| method | " + " | ".join(levels) + " |", "|---" * (len(levels) + 1) + "|"]
     for m, s in ms.items():
         lines.append(f"| {m} | " + " | ".join(_pct(s["noise"][n]) if n in s["noise"] else "–"
