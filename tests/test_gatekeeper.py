@@ -152,3 +152,27 @@ def test_no_obstacle_passes_the_qp_input():
     gk = Gatekeeper(HALF, DT, U_MIN, U_MAX)
     u, status = gk.filter(np.array((0.0, 0.0, 0.0, 1.0)), np.array((0.2, 0.4)), [])
     assert status == STATUS_QP and np.array_equal(u, (0.2, 0.4))
+
+
+def test_velocity_window_averages_the_perceived_velocities():
+    gk = Gatekeeper(HALF, DT, U_MIN, U_MAX, velocity_window=0.03)  # 3 steps
+    seq = [(1.0, 0.0), (0.0, 1.0), (1.0, 1.0), (4.0, 4.0)]
+    got = [gk._estimate([_now((30.0, 0.0), v)])[0] for v in seq]
+    np.testing.assert_allclose(got[0], (1.0, 0.0))
+    np.testing.assert_allclose(got[2], (2 / 3, 2 / 3))
+    np.testing.assert_allclose(got[3], (5 / 3, 2.0))  # the oldest dropped
+    with pytest.raises(Exception, match="velocity_window"):
+        Gatekeeper(HALF, DT, U_MIN, U_MAX, velocity_window=-1.0)
+
+
+def test_velocity_uncertainty_requires_clearance_growing_with_time_ahead():
+    s = np.array((0.0, 0.0, 0.0, 0.0))
+    side = [_now((0.0, 3.5), (1.0, 0.0))]  # passes 1.5 m beside the stopped robot
+    exact = Gatekeeper(HALF, DT, U_MIN, U_MAX, horizon=4.0)
+    _, status = exact.filter(s, np.zeros(2), side)
+    assert status == STATUS_QP
+    wary = Gatekeeper(HALF, DT, U_MIN, U_MAX, horizon=4.0, velocity_uncertainty=0.5)  # 2 m after 4 s
+    pol_before = wary.policies.copy()
+    _, status = wary.filter(s, np.zeros(2), side)
+    assert np.array_equal(wary.policies, pol_before)
+    assert status != STATUS_QP or wary.policies[wary.preferred, 2] != 0.0  # not staying put

@@ -8,6 +8,8 @@ paper              DP-CBF with the paper's trigger (eq. 36), CBF-QP alone (``sim
 latched            DP-CBF with the latched trigger (``runtime.barriers.trigger``), CBF-QP alone
 latched_gk         the shipped settings (``sims/mobile/scenario.json``): latched DP-CBF + certified backup
 paper_gk           the paper's trigger + certified backup
+latched_gk_robust  latched_gk whose backup averages the perceived velocities over 1 s and trusts its
+                   prediction only within 5 % of the obstacle's speed times the time ahead
 distance_hocbf     distance of bounding circles as a second-order HOCBF (Xiao & Belta), γ1 = 1 /s
 distance_hocbf3    the same with 3 circles covering each obstacle
 c3bf               collision-cone CBF on bounding circles (Thontepu et al. 2023)
@@ -34,6 +36,7 @@ BASELINES: dict[str, dict[str, Any]] = {
     "distance_hocbf3": {"barrier": {"kind": "distance_hocbf", "gamma1": 1.0, "circles": 3}, "backup": _OFF},
     "c3bf": {"barrier": {"kind": "c3bf"}, "backup": _OFF},
 }
+ROBUST_BACKUP = {"mode": "gatekeeper", "velocity_window": 1.0, "velocity_uncertainty": 0.05}
 DEFAULT_METHODS = ("paper", "latched", "latched_gk", "distance_hocbf", "distance_hocbf3", "c3bf", "nocbf")
 QUICK_METHODS = ("paper", "latched", "latched_gk", "distance_hocbf", "c3bf", "nocbf")
 SHIPPED = "latched_gk"
@@ -51,6 +54,8 @@ def known_methods() -> dict[str, Variant]:
     """Method name → its variant (module table)."""
     out = dict(shipped_variants())
     out.update({k: Variant(k, v) for k, v in BASELINES.items()})
+    out["latched_gk_robust"] = Variant("latched_gk_robust",
+                                       {**out["latched_gk"].overrides, "backup": ROBUST_BACKUP})
     return out
 
 

@@ -132,7 +132,8 @@ def sat_gap(pa: Array, ha: Array, pb: Array, hb: Array) -> Array:
 
 
 def clearance(poses: Array, speeds: Array, turn: Array, half: Array, obstacles: ObstaclePrediction,
-              checked: Array, dt_check: float, need: float = math.inf) -> Array:
+              checked: Array, dt_check: float, need: float = math.inf, growth: Array | None = None,
+              times: Array | None = None) -> Array:
     """(P,) certified clearance [m] of each candidate: min over checked samples and obstacles of the SAT
     gap minus the inter-sample allowance L·Δ/2 (module docstring). ``poses`` (P, n + 1, 3), ``speeds``
     (P,) largest |v| of each candidate [m/s], ``turn`` (P,) largest |u1| [rad/s], ``checked`` indices
@@ -141,6 +142,9 @@ def clearance(poses: Array, speeds: Array, turn: Array, half: Array, obstacles: 
     The centroid distance minus both circumradii is also a lower bound of the distance; the SAT gap is
     computed only at samples where that bound is below ``need`` (the value the caller compares with),
     so a returned value ≥ ``need`` is exact in what it certifies, and a smaller one may be a lower bound.
+
+    ``growth`` (k,) [m/s] with ``times`` (T,) [s]: obstacle j's predicted position is trusted only to within
+    growth_j·t at time t ahead (velocity uncertainty); that much more clearance is required there.
     """
     pa = poses[:, checked, :][:, None, :, :]  # (P, 1, T, 3)
     pb = obstacles.pose[None, :, :, :]  # (1, k, T, 3)
@@ -150,10 +154,11 @@ def clearance(poses: Array, speeds: Array, turn: Array, half: Array, obstacles: 
     allowance = 0.5 * dt_check * lip  # (P, k)
     d = pb[..., :2] - pa[..., :2]
     gap = np.hypot(d[..., 0], d[..., 1]) - r_a - r_b[None, :, None]  # (P, k, T)
-    close = gap - allowance[:, :, None] < need
+    spread = 0.0 if growth is None or times is None else (growth[:, None] * times[None, :])[None, :, :]
+    close = gap - spread - allowance[:, :, None] < need
     if close.any():
         idx = np.nonzero(close)
         pa_c = pa[idx[0], 0, idx[2]]
         pb_c = pb[0, idx[1], idx[2]]
         gap[idx] = np.maximum(gap[idx], sat_gap(pa_c, half, pb_c, obstacles.half[idx[1]]))
-    return np.min(gap.min(axis=2) - allowance, axis=1)
+    return np.min((gap - spread).min(axis=2) - allowance, axis=1)

@@ -57,6 +57,10 @@ class Gatekeeper:
     horizon : length of a plan [s]
     margin : clearance a plan must keep [m]
     stride : samples between the checked ones (the inter-sample allowance grows with it)
+    velocity_window : perceived obstacle velocities are averaged over this many seconds before predicting
+        (0: the latest; a tracker's estimate under white velocity noise)
+    velocity_uncertainty : ε, the predicted obstacle position is trusted only within ε·|v_B|·t at time t
+        ahead (dimensionless, ≥ 0; 0 trusts the prediction exactly)
     """
 
     half: Array
@@ -66,6 +70,8 @@ class Gatekeeper:
     horizon: float = 10.0
     margin: float = 0.05
     stride: int = 2
+    velocity_window: float = 0.0
+    velocity_uncertainty: float = 0.0
     counts: dict[str, int] = field(default_factory=lambda: dict.fromkeys(GUARD_STATUSES, 0))
 
     def __post_init__(self) -> None:
@@ -76,6 +82,12 @@ class Gatekeeper:
                                         horizon=self.horizon, dt=self.dt)
         if not (self.margin >= 0 and math.isfinite(self.margin)):
             raise InvalidParameterError("margin must be a finite clearance >= 0 [m]", margin=self.margin)
+        if not (self.velocity_window >= 0 and math.isfinite(self.velocity_window)):
+            raise InvalidParameterError("velocity_window must be a finite time >= 0 [s]",
+                                        velocity_window=self.velocity_window)
+        if not (self.velocity_uncertainty >= 0 and math.isfinite(self.velocity_uncertainty)):
+            raise InvalidParameterError("velocity_uncertainty must be finite and >= 0",
+                                        velocity_uncertainty=self.velocity_uncertainty)
         if type(self.stride) is not int or self.stride < 1:
             raise InvalidParameterError("stride must be a positive integer", stride=self.stride)
         if not np.all(np.asarray(self.u_min) < 0) or not np.all(np.asarray(self.u_max) > 0):
@@ -85,6 +97,8 @@ class Gatekeeper:
         self.checked = np.unique(np.r_[np.arange(self.stride, self.n + 1, self.stride), self.n])
         self.policies = family(float(min(-self.u_min[0], self.u_max[0])))
         self.plan: Array | None = None  # (r, 2) inputs still to apply, first = next step
+        self._window = max(1, int(round(self.velocity_window / self.dt)))
+        self._history: list[list[Array]] = []  # per obstacle, the last perceived velocities
         self.preferred = 0  # policy of the last certified plan, tried first
 
     def _certify(self, s: Array, first: Array | None, policies: Array,
@@ -100,13 +114,27 @@ class Gatekeeper:
         poses = rollout(s, u1, u2, self.dt)
         speeds = np.abs(s[3]) + self.dt * np.cumsum(np.abs(u2), axis=1).max(axis=1)
         turn = np.abs(u1).max(axis=1)
+        growth = self.velocity_uncertainty * pred.speed if self.velocity_uncertainty > 0 else None
         clear = clearance(poses, speeds, turn, self.half, pred, self.checked, self.stride * self.dt,
-                          need=self.margin)
+                          need=self.margin, growth=growth, times=self.checked * self.dt)
         ok = np.flatnonzero(clear >= self.margin)
         if ok.size == 0:
             return None
         i = int(ok[0])
         return i, np.stack((u1[i], u2[i]), axis=1)
+
+    def _estimate(self, obstacles: list[ObstacleNow]) -> Array:
+        """(k, 2) velocities to predict with: the mean of the last ``velocity_window`` seconds of each
+        obstacle's perceived velocity (the latest alone for a window of one step)."""
+        if len(self._history) != len(obstacles):
+            self._history = [[] for _ in obstacles]
+        out = np.empty((len(obstacles), 2))
+        for j, o in enumerate(obstacles):
+            h = self._history[j]
+            h.append(np.asarray(o.velocity, dtype=float))
+            del h[:-self._window]
+            out[j] = h[0] if len(h) == 1 else np.mean(h, axis=0)
+        return out
 
     def filter(self, s: Array, u_qp: Array, obstacles: list[ObstacleNow]) -> tuple[Array, str]:
         """The input to apply at state s = (x, y, θ, v) and its status (module docstring)."""
@@ -117,7 +145,7 @@ class Gatekeeper:
         order = np.r_[self.preferred, np.delete(np.arange(len(self.policies)), self.preferred)]
         quick = order[:2] if self.preferred != 0 else order[:1]
         pred = predict(np.array([o.position for o in obstacles]), np.array([o.heading for o in obstacles]),
-                       np.array([o.velocity for o in obstacles]),
+                       self._estimate(obstacles),
                        np.array([o.heading_rate for o in obstacles]), np.array([o.half for o in obstacles]),
                        self.checked * self.dt)
         for first, subset in ((u_qp, quick), (u_qp, order[len(quick):]), (None, order)):

@@ -177,11 +177,17 @@ class BackupConfig:
         Length of a certified plan [s], > 0.
     margin : float
         Clearance a plan must keep [m], ≥ 0.
+    velocity_window : float
+        Perceived obstacle velocities averaged over this long before predicting [s], ≥ 0 (0: the latest).
+    velocity_uncertainty : float
+        ε ≥ 0: the prediction is trusted only within ε·|v_B|·t at time t ahead (0: exactly).
     """
 
     mode: str = choice(("off", "gatekeeper"), default="off")
     horizon: float = number(10.0, gt=0.0)
     margin: float = number(0.05, ge=0.0)
+    velocity_window: float = number(0.0, ge=0.0)
+    velocity_uncertainty: float = number(0.0, ge=0.0)
 
 
 BARRIER_KINDS = ("dp", "distance_hocbf", "c3bf")
