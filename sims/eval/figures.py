@@ -40,11 +40,7 @@ def collision_vs_noise(report: dict[str, Any], out: Path) -> str:
     ax.set_title("Collision rate vs velocity noise (Wilson 95 %)")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
-    name = "collision_vs_noise.png"
-    fig.tight_layout()
-    fig.savefig(out / name, dpi=120)
-    plt.close(fig)
-    return name
+    return _save(plt, fig, out, "collision_vs_noise.png")
 
 
 def safety_vs_conservatism(report: dict[str, Any], out: Path) -> str:
@@ -60,11 +56,7 @@ def safety_vs_conservatism(report: dict[str, Any], out: Path) -> str:
     ax.set_ylabel("collision rate [%]")
     ax.set_title("Safety vs conservatism (no noise)")
     ax.grid(alpha=0.3)
-    name = "safety_vs_conservatism.png"
-    fig.tight_layout()
-    fig.savefig(out / name, dpi=120)
-    plt.close(fig)
-    return name
+    return _save(plt, fig, out, "safety_vs_conservatism.png")
 
 
 def cost_per_step(report: dict[str, Any], out: Path) -> str:
@@ -80,7 +72,11 @@ def cost_per_step(report: dict[str, Any], out: Path) -> str:
     ax.set_title("Cost per step (barriers + QP + backup), no noise")
     ax.legend()
     ax.grid(alpha=0.3, axis="y")
-    name = "cost_per_step.png"
+    return _save(plt, fig, out, "cost_per_step.png")
+
+
+def _save(plt: Any, fig: Any, out: Path, name: str) -> str:
+    """Write ``fig`` as ``out/name`` (120 dpi), close it, and return the file name."""
     fig.tight_layout()
     fig.savefig(out / name, dpi=120)
     plt.close(fig)
