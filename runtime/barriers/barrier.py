@@ -82,6 +82,10 @@ class CbfEvaluation:
         with ``couple_heading_rate``); :func:`lie_derivatives` then moves this term into L_g h.
     omega_a : float
         The ω_A [rad/s] that ``alpha0_dot`` was computed with.
+    one_sided : tuple of (BodyGradient, BodyGradient)
+        (grad_a, grad_b) of α* on each side of a switching direction near v_rel (3D ``kink_angle``,
+        :mod:`runtime.barriers.kinks`): each is imposed as a row of its own, with this record's h and α̇0
+        (:meth:`side`). Empty away from a kink or when the option is off.
     """
 
     h: float
@@ -95,6 +99,14 @@ class CbfEvaluation:
     timings: dict[str, float] = field(default_factory=dict)
     alpha0_dot_omega_a: float = 0.0
     omega_a: float = 0.0
+    one_sided: tuple[tuple[BodyGradient, BodyGradient], ...] = ()
+
+    def side(self, i: int) -> CbfEvaluation:
+        """This record with the gradients of ``one_sided[i]`` (for :func:`lie_derivatives` of that row)."""
+        ga, gb = self.one_sided[i]
+        out = object.__new__(CbfEvaluation)
+        out.__dict__.update(self.__dict__, grad_a=ga, grad_b=gb, one_sided=())
+        return out
 
     def dh_dt(self, rates_a: BodyRates, rates_b: BodyRates) -> Array | float:
         """dh/dt (eq. 40) for given state rates of both bodies.

@@ -15,6 +15,8 @@ gradients="always" and thread safety follow :mod:`runtime.barriers.base`; above 
 Hull choice is piecewise constant: the gradients are those of α* with the current hull vertex sets and
 outline merges held fixed (exact between switches, one-sided at a switch). With the paper's uniform padding
 α* jumps at a vertex-set switch (a new edge of zero length adds a full LogSumExp term, issue 9).
+With ``kink_angle`` > 0 the record also carries the one-sided gradients within that window of a switch
+(``one_sided``, :mod:`runtime.barriers.kinks`), for one CBF-QP row per side.
 The projection frame's branch switch does not affect α* or its gradient.
 Head-on approach (projected centroids coincide, Lemma 2's c_A ≠ c_B fails): α* ≤ ln(N)/κ, h < 0, the solver
 takes its dual fallback (~50 Newton iterations); results stay finite and the next solve starts cold.
@@ -44,6 +46,7 @@ from runtime.barriers.abi import (
 )
 from runtime.barriers.barrier import Alpha0Schedule, CbfEvaluation
 from runtime.barriers.base import ProjectionBarrier, velocity_scale
+from runtime.barriers.kinks import MAX_ANGLE, switching_normals, tilted_velocities
 from runtime.barriers.native import NativeDriver
 from runtime.barriers.options import (
     DEFAULT_FD_STEP,
@@ -52,6 +55,7 @@ from runtime.barriers.options import (
     choice,
     count,
     flag,
+    non_negative,
     positive,
 )
 from runtime.barriers.state3d import check_omega, check_rotations, state_error
@@ -102,11 +106,16 @@ class DirectionalProjectionCbf3D(ProjectionBarrier):
         eq. 23 (containment offset ln N/κ; α* jumps where an outline gains or loses a vertex), or
         ``"weighted"``, weights ℓ_i/Σℓ_j (offset 0, α* continuous through vertex-set changes; see
         :func:`runtime.solver.min_scaling.lse_offset`).
+    kink_angle : float
+        Window [rad] around a switching direction (v_rel parallel to a face of either body) within which the
+        record also carries the one-sided gradients of α* (``one_sided``, :mod:`runtime.barriers.kinks`),
+        one more α* solve per side; 0 (default) turns it off, at most ``kinks.MAX_ANGLE``. Needs gradients.
     library : Library, optional
         Defaults to :func:`runtime.native.library.load_library`.
     """
 
-    OPTIONS = (*ProjectionBarrier.OPTIONS, "max_iter", "tol", "hull_tol", "warm_start", "padding", "library")
+    OPTIONS = (*ProjectionBarrier.OPTIONS, "max_iter", "tol", "hull_tol", "warm_start", "padding",
+               "kink_angle", "library")
 
     def __init__(
         self,
@@ -125,6 +134,7 @@ class DirectionalProjectionCbf3D(ProjectionBarrier):
         record_timings: bool = False,
         library: Library | None = None,
         gradients: str = "when_active",
+        kink_angle: float = 0.0,
     ) -> None:
         super().__init__(
             alpha0, BarrierOptions.checked(v_floor, alpha0_rate, fd_step, gradients, record_timings), dim=3
@@ -136,6 +146,10 @@ class DirectionalProjectionCbf3D(ProjectionBarrier):
                 kappa=kappa)
         self.warm_start = flag("warm_start", warm_start)
         self.padding = choice("padding", padding, PADDINGS)
+        self.kink_angle = non_negative("kink_angle", kink_angle)
+        if self.kink_angle > MAX_ANGLE:
+            raise InvalidParameterError(f"kink_angle must be <= {MAX_ANGLE} rad", kink_angle=kink_angle)
+        self._sin_kink = math.sin(self.kink_angle)
         iters, tol_, htol = (
             count("max_iter", max_iter, 1, MAX_ITER_LIMIT),
             positive("tol", tol),
@@ -175,6 +189,7 @@ class DirectionalProjectionCbf3D(ProjectionBarrier):
         a.ka, a.kb, a.max_iter = self._qa.shape[0], self._qb.shape[0], max_iter
         a.padding = PADDINGS.index(self.padding)
         self._warm_ptr = self._out.ctypes.data + self._out.itemsize  # (z_x, z_y, λ) of the last solve
+        self._warm_side = np.zeros(3)  # the main solve's (z, λ): the start of the one-sided solves
         self._grad_ptr = self._grad.ctypes.data
 
     def evaluate(
@@ -261,13 +276,47 @@ class DirectionalProjectionCbf3D(ProjectionBarrier):
                 self._have_warm = not (int(self._out[DP3D_OUT_FLAGS]) & FLAG_NO_WARM)
             alpha = float(self._out[0])
             grad = self._grad.copy() if want_grad else np.zeros(18)
+            sides = self._one_sided(s) if want_grad and self._sin_kink > 0.0 else []
         if want_grad and s != 1.0:
             grad[6:9] *= s
             grad[15:18] *= s
         timings = {"c": t1 - t0, "distance": t2 - t1, "total": time.perf_counter() - t0} if timed else {}
         if not moving:
             return self._below_floor(a0, a0dot, d_min, timings)
-        return self._record(alpha, a0, a0dot, d_min, active, grad, timings)
+        ev = self._record(alpha, a0, a0dot, d_min, active, grad, timings)
+        if sides:
+            ev.__dict__["one_sided"] = tuple(self._body_gradients(g) for g in sides)
+        return ev
+
+    def _one_sided(self, s: float) -> list[Array]:
+        """Gradients (18,) of α* at v_rel tilted to ``kink_angle`` on both sides of each switching plane near
+        it (:mod:`runtime.barriers.kinks`); the buffers of the main solve are restored afterwards. Holds the
+        lock; ``s`` is the velocity scale of the main call (the buffer holds the true v_rel)."""
+        v = self._v.copy()
+        normals = switching_normals(v, self._rot_a, self.shape_a.normals, self._rot_b, self.shape_b.normals,
+                                    self._sin_kink)
+        if not normals:
+            return []
+        saved = self._out.copy(), self._hull_a.copy(), self._hull_b.copy()
+        args = self._driver.args
+        self._warm_side[:] = self._out[1:4]
+        args.warm, args.grad = self._warm_side.ctypes.data, self._grad_ptr
+        out = []
+        try:
+            for vs in tilted_velocities(v, normals, self.kink_angle):
+                self._v[:] = vs * s
+                st = self._cfn(self._cptr)
+                if st != 0:
+                    raise self._driver.error(st, **self._context(), one_sided=True)
+                g = self._grad.copy()
+                if s != 1.0:
+                    g[6:9] *= s
+                    g[15:18] *= s
+                out.append(g)
+        finally:
+            self._v[:] = v
+            self._out[:], self._hull_a[:], self._hull_b[:] = saved
+        return out
 
     def _alpha0(
         self, vel_a: Any, vel_b: Any, omega_a: Any, omega_b: Any

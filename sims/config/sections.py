@@ -14,6 +14,7 @@ from typing import Any, Literal, TypeVar
 
 from runtime.barriers.barrier import Alpha0Schedule
 from runtime.barriers.cbf2d import DEFAULT_SMOOTHING
+from runtime.barriers.kinks import MAX_ANGLE as MAX_KINK_ANGLE
 from runtime.barriers.trigger import TRIGGERS
 from runtime.geometry.hull import DEFAULT_REL_TOL
 from runtime.solver.min_scaling import PADDINGS, lse_offset
@@ -118,12 +119,16 @@ class SpatialCbfConfig(CbfConfig):
         edge-length-weighted (containment offset 0, α* continuous through outline vertex changes).
     h_margin : float
         Tightening ε ≥ 0 of the CBF-QP row: the condition of eq. 41 is imposed on h − ε (deviation).
+    kink_angle : float
+        Window [rad] around a switching direction (v_rel parallel to a face) in which each one-sided
+        gradient of α* gets a CBF-QP row of its own (``runtime.barriers.kinks``); 0 = off (the paper).
     """
 
     kappa: float = number(gt=0.0)
     hull_tol: float = number(DEFAULT_REL_TOL, gt=0.0)
     padding: str = choice(PADDINGS, default="uniform")
     h_margin: float = number(0.0, ge=0.0)
+    kink_angle: float = number(0.0, ge=0.0, le=MAX_KINK_ANGLE)
 
     def alpha0(self, n_vertices: int) -> Alpha0Schedule:
         """α0 schedule of eq. 37; δ defaults to lse_offset(n_vertices, κ, padding): ln(N)/κ (eq. 22), or 0.

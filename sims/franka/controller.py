@@ -17,7 +17,11 @@ Pinocchio's frame Jacobians (:mod:`sims.franka.bodies`):
 
        v̇_b = G_b F + a_b,   G_b = J_b J̄ Λ⁻¹ (= J_b M⁻¹ Jᵀ),   a_b = J_b M⁻¹ (N τ − C q̇ − G) + J̇_b q̇,
 
-   and the row reads ∂α*/∂r·v_b + ∂α*/∂ω·ω_b + ∂α*/∂v·(G_b F + a_b) − α̇0 ≥ −γ (h − ε). For bodies rigid
+   and the row reads ∂α*/∂r·v_b + ∂α*/∂ω·ω_b + ∂α*/∂v·(G_b F + a_b) − α̇0 ≥ −γ (h − ε). Near a kink
+   (``cbf.kink_angle`` > 0, v_rel within that angle of a face plane) each one-sided gradient of the
+   pair adds one more such row with the same h and α̇0 (:mod:`runtime.barriers.kinks`); where the QP
+   with them is not feasible (relaxed / brake) it is solved again without them, and that solution is
+   used if it holds the pairs' own rows. For bodies rigid
    to E, J_b = [I, −[r]×] J (eq. 46) and G_b = [I, −[r]×] Λ⁻¹, a_b = [I, −[r]×] ẍ_0 + ω × (ω × r): the
    eq. 44 form. The obstacles' states enter through their own gradient (velocity and acceleration of
    :mod:`sims.franka.motion`). The tightening
@@ -37,8 +41,9 @@ import numpy as np
 
 from runtime.barriers.barrier import Array, BodyRates, CbfEvaluation, lie_derivatives
 from runtime.barriers.cbf3d import DirectionalProjectionCbf3D
+from runtime.barriers.kinks import MAX_PLANES
 from runtime.barriers.trigger import LatchedBarrier
-from runtime.control import CbfQpController, QpSolution
+from runtime.control import STATUS_BRAKE, STATUS_RELAXED, CbfQpController, QpSolution
 from runtime.geometry.polytope import ConvexPolytope
 from runtime.robots.franka import FrankaModel, FrankaTerms
 from sims.franka.bodies import ArmBodies
@@ -49,6 +54,7 @@ BRAKE_GAIN = 20.0
 #: A fading correction below this [N, N m] counts as gone.
 FADE_FLOOR = 1e-3
 _ZERO36 = np.zeros((3, 6))
+_GAVE_UP = (STATUS_RELAXED, STATUS_BRAKE)  # QP statuses where the hard rows were not all held
 
 
 @dataclass(frozen=True)
@@ -129,13 +135,14 @@ class Controller:
             cbf = DirectionalProjectionCbf3D(
                 self.arm.bodies[i].shape, self.obstacles[j].shape, sc.cbf.kappa, sc.alpha0,
                 v_floor=sc.cbf.v_floor, alpha0_rate=sc.cbf.alpha0_rate, hull_tol=sc.cbf.hull_tol,
-                padding=sc.cbf.padding, gradients=sc.gradients)
+                padding=sc.cbf.padding, gradients=sc.gradients, kink_angle=sc.cbf.kink_angle)
             self.barriers.append(LatchedBarrier(cbf, sc.alpha0, tr.release_cosine, tr.release_speed,
                                                 mode=tr.mode))
         qp = sc.qp
         self._bound = qp.wrench_max
+        sides = 2**MAX_PLANES if sc.cbf.kink_angle > 0 else 0  # one-sided rows per pair at most
         self.qp = CbfQpController(-self._bound, self._bound, weights=qp.weights, gamma=qp.gamma,
-                                  max_constraints=len(self.pairs), slack_linear=qp.slack_linear,
+                                  max_constraints=len(self.pairs) * (1 + sides), slack_linear=qp.slack_linear,
                                   slack_quadratic=qp.slack_quadratic)
         k1, k2 = sc.task.k1, sc.task.k2
         self._kp, self._kd = 1.0 + k1 * k2, k1 + k2
@@ -192,6 +199,7 @@ class Controller:
         if imposed:  # the rows' affine maps, once per step (module docstring, item 4)
             g_common = terms.jbar @ terms.lam_inv  # M⁻¹ Jᵀ (7, 6)
             qdd0 = np.linalg.solve(terms.mass, terms.null @ tau - terms.nle)  # q̈ at F = 0
+        extra: list[tuple[float, float, Array]] = []  # (h, L_f h, L_g h) of the one-sided rows
         for p, (ev, latched) in evs.items():
             lf, lg = 0.0, np.zeros(6)
             if ev.active:
@@ -200,14 +208,25 @@ class Controller:
                 drift = BodyRates(k.vel, k.omega, jv @ qdd0 + k.bias)
                 inp = BodyRates(_ZERO36, _ZERO36, jv @ g_common)
                 o = obs[self.pair_index[p][1]]  # its actual rates: ṙ_o = v_o, ω_o = 0, v̇_o = a_o
-                lf, lg = lie_derivatives(ev, drift, BodyRates(o.velocity, np.zeros(3), o.acceleration), inp)
+                o_rates = BodyRates(o.velocity, np.zeros(3), o.acceleration)
+                lf, lg = lie_derivatives(ev, drift, o_rates, inp)
+                for i in range(len(ev.one_sided)):  # kink rows: same h and α̇0, each side's gradient
+                    extra.append((ev.h, *lie_derivatives(ev.side(i), drift, o_rates, inp)))
             rows[p] = PairRow(ev.h, ev.alpha, ev.alpha0, ev.d_min, ev.active, latched, lf, lg)
         if self.use_cbf:
             brake = terms.lam @ (-BRAKE_GAIN * terms.twist) + terms.mu + terms.p
             margin = self.sc.cbf.h_margin
-            sol = self.qp.solve(f_ref, [rows[p].h - margin for p in imposed], [rows[p].lf for p in imposed],
-                                np.array([rows[p].lg for p in imposed]).reshape(len(imposed), 6),
-                                [True] * len(imposed), u_brake=brake)
+            qh = [rows[p].h for p in imposed] + [e[0] for e in extra]
+            qlf = [rows[p].lf for p in imposed] + [e[1] for e in extra]
+            qlg = [rows[p].lg for p in imposed] + [e[2] for e in extra]
+            sol = self.qp.solve(f_ref, [h - margin for h in qh], qlf, np.array(qlg).reshape(len(qh), 6),
+                                [True] * len(qh), u_brake=brake)
+            if extra and sol.status in _GAVE_UP:  # kink rows only where they can be held: retry without
+                n = len(imposed)
+                alt = self.qp.solve(f_ref, [h - margin for h in qh[:n]], qlf[:n],
+                                    np.array(qlg[:n]).reshape(n, 6), [True] * n, u_brake=brake)
+                if alt.status not in _GAVE_UP:
+                    sol = alt
             f = sol.u
             if imposed:
                 self._correction = f - f_ref

@@ -108,4 +108,4 @@ class CollisionConeCbf2D:
         return fast_record(CbfEvaluation, {
             "h": h, "alpha": h, "alpha0": 0.0, "alpha0_dot": 0.0, "d_min": max(math.sqrt(pn2) - r, 0.0),
             "active": True, "grad_a": ga, "grad_b": gb, "timings": {}, "alpha0_dot_omega_a": 0.0,
-            "omega_a": 0.0})
+            "omega_a": 0.0, "one_sided": ()})

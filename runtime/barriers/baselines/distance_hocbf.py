@@ -142,4 +142,4 @@ def _record(h: float, d_min: float, ga: BodyGradient, gb: BodyGradient) -> CbfEv
     """A CbfEvaluation imposed at every step with α = h and α0 = α̇0 = 0 (no projection, no threshold)."""
     return fast_record(CbfEvaluation, {
         "h": h, "alpha": h, "alpha0": 0.0, "alpha0_dot": 0.0, "d_min": d_min, "active": True, "grad_a": ga,
-        "grad_b": gb, "timings": {}, "alpha0_dot_omega_a": 0.0, "omega_a": 0.0})
+        "grad_b": gb, "timings": {}, "alpha0_dot_omega_a": 0.0, "omega_a": 0.0, "one_sided": ()})
