@@ -5,13 +5,13 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.stamp-install
 # Two artifacts (codegen/registry.py), each with its own sources, manifest and library:
 #   core:   codegen/*.py (not franka.py, reference.py) + codegen/csrc  ->  generated/         ->  build/libdpcbf.so
-#   franka: codegen/franka.py + runtime/robots/urdf.py (+ the generator) ->  generated/franka/  ->  build/libdpcbf_franka.so
+#   franka: codegen/franka.py, exact.py + runtime/robots/urdf.py (+ the generator) ->  generated/franka/  ->  build/libdpcbf_franka.so
 GEN_CORE   := generated/manifest.json
 GEN_FRANKA := generated/franka/manifest.json
 CODEGEN_SRC := $(wildcard codegen/*.py codegen/csrc/*.c codegen/csrc/*.h)
-CORE_SRC   := $(filter-out codegen/franka.py codegen/reference.py,$(CODEGEN_SRC))
-FRANKA_SRC := codegen/franka.py runtime/robots/urdf.py codegen/__init__.py codegen/config.py codegen/emit.py \
-              codegen/registry.py
+CORE_SRC   := $(filter-out codegen/franka.py codegen/exact.py codegen/reference.py,$(CODEGEN_SRC))
+FRANKA_SRC := codegen/franka.py codegen/exact.py runtime/robots/urdf.py codegen/__init__.py codegen/config.py \
+              codegen/emit.py codegen/registry.py
 OUT    := out
 
 .PHONY: help venv generate generate-core build build-core test test-fast sim bench eval eval-quick lint check-generated clean

@@ -46,6 +46,7 @@ units, dense column-major I/O):
 
 from __future__ import annotations
 
+import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -54,6 +55,8 @@ import casadi as cs
 import numpy as np
 
 from codegen.config import CodegenConfig
+from codegen.exact import matmul as mm
+from codegen.exact import norm
 from runtime.robots import urdf
 
 #: Re-exported from the helper both codegen and the sims use (one source of these facts).
@@ -122,7 +125,8 @@ def _snap(a: np.ndarray) -> np.ndarray:
 
 def _rpy(r: float, p: float, y: float) -> np.ndarray:
     """URDF roll-pitch-yaw: R = Rz(y) Ry(p) Rx(r)."""
-    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
+    # libm, not NumPy's per-CPU SIMD loops (codegen.exact)
+    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
     return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
                      [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
                      [-sp, cp * sr, cp * cr]])
@@ -151,10 +155,10 @@ def _link_inertia(link: ET.Element) -> Inertia:
 
 def _moved(i: Inertia, rot: np.ndarray, pos: np.ndarray) -> Inertia:
     """Inertia of a body whose frame sits at (rot, pos) in the target frame, about the target origin."""
-    hr = rot @ i.first_moment
-    rr = rot @ i.rotational @ rot.T
+    hr = mm(rot, i.first_moment)
+    rr = mm(mm(rot, i.rotational), rot.T)
     eye = np.eye(3)
-    rr = rr + i.mass * (pos @ pos * eye - np.outer(pos, pos)) + 2 * (pos @ hr) * eye - np.outer(pos, hr) \
+    rr = rr + i.mass * (mm(pos, pos) * eye - np.outer(pos, pos)) + 2 * mm(pos, hr) * eye - np.outer(pos, hr) \
         - np.outer(hr, pos)
     return Inertia(i.mass, hr + i.mass * pos, rr)
 
@@ -191,10 +195,10 @@ def parse_urdf(path: Path | None = None, check_hash: bool = True) -> ArmModel:
             name, kind = j.get("name"), j.get("type")
             if kind == "prismatic" and name in LOCKED_JOINTS:
                 axis = np.array([float(v) for v in j.find("axis").get("xyz").split()])
-                jp = jp + jr @ axis * LOCKED_JOINTS[name]
+                jp = jp + mm(jr, axis) * LOCKED_JOINTS[name]
             elif kind != "fixed":
                 raise RuntimeError(f"joint {name} ({kind}) is neither an arm joint, fixed nor locked")
-            rot, pos = jr @ rot, jr @ pos + jp
+            rot, pos = mm(jr, rot), mm(jr, pos) + jp
             link = j.find("parent").get("link")
         return arm_child.get(link, -1), rot, pos
 
@@ -212,10 +216,10 @@ def parse_urdf(path: Path | None = None, check_hash: bool = True) -> ArmModel:
         if pk != k - 1:
             raise RuntimeError(f"{name} does not follow {ARM_JOINTS[k - 1] if k else 'the base'} in a chain")
         r, p = _origin(j.find("origin"))
-        jrot.append(prot @ r)
-        jpos.append(prot @ p + ppos)
+        jrot.append(mm(prot, r))
+        jpos.append(mm(prot, p) + ppos)
         a = np.array([float(v) for v in j.find("axis").get("xyz").split()])
-        axes.append(a / np.linalg.norm(a))
+        axes.append(a / norm(a))
     ek, erot, epos = body_of(EE_FRAME)
     if ek != NQ - 1:
         raise RuntimeError(f"{EE_FRAME} is not rigidly attached to the last arm link")

@@ -60,15 +60,15 @@ CORE = Artifact(
     modules=("codegen.min_scaling", "codegen.projection2d", "codegen.projection3d"),
     drivers=True,
     source_globs=("codegen/*.py", "codegen/csrc/*.[ch]"),
-    not_emitted=("codegen/reference.py", "codegen/franka.py"),
+    not_emitted=("codegen/reference.py", "codegen/franka.py", "codegen/exact.py"),
 )
 FRANKA = Artifact(
     name="franka", subdir="franka", model="dpcbf_franka",
     modules=("codegen.franka",),
     drivers=False,
     # the model, the URDF pin it is written for, and the generator machinery it shares with the core
-    source_globs=("codegen/franka.py", "runtime/robots/urdf.py", "codegen/__init__.py", "codegen/config.py",
-                  "codegen/emit.py", "codegen/registry.py"),
+    source_globs=("codegen/franka.py", "codegen/exact.py", "runtime/robots/urdf.py", "codegen/__init__.py",
+                  "codegen/config.py", "codegen/emit.py", "codegen/registry.py"),
 )
 ARTIFACTS: dict[str, Artifact] = {a.name: a for a in (CORE, FRANKA)}
 

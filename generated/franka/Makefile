@@ -14,7 +14,7 @@ all: $(OUT)/libdpcbf_franka.so
 
 $(OUT)/libdpcbf_franka.so: $(GEN_SRC) $(DRV_SRC) $(wildcard *.h) $(wildcard $(CSRC)/*.h)
 	$(CC) $(CFLAGS) -I. -I$(CSRC) $(GEN_SRC) $(DRV_SRC) -o $@ $(LIBS)
-	printf '{"stamp_version": 1, "library": "%s", "size": %s, "sha256": "%s", "manifest_hash": "ea1d1075b4043fdb5a4dd0eeaac521817316ba3493de63ca9a7d0ea484cb7be1", "compiler": "%s", "cflags": []}\n' libdpcbf_franka.so $$(wc -c < $@) $$(sha256sum $@ | cut -d' ' -f1) "$(CC)" > $@.stamp.json
+	printf '{"stamp_version": 1, "library": "%s", "size": %s, "sha256": "%s", "manifest_hash": "db09679818e54531429ad7b6bf822bcde634cc85655f624dfb6ce4118d7ec401", "compiler": "%s", "cflags": []}\n' libdpcbf_franka.so $$(wc -c < $@) $$(sha256sum $@ | cut -d' ' -f1) "$(CC)" > $@.stamp.json
 
 clean:
 	rm -f $(OUT)/libdpcbf_franka.so $(OUT)/libdpcbf_franka.so.stamp.json

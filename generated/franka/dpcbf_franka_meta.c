@@ -4,6 +4,6 @@
 DPCBF_EXPORT const char* dpcbf_franka_manifest_hash(void);
 DPCBF_EXPORT int dpcbf_franka_sizeof_casadi_int(void);
 DPCBF_EXPORT int dpcbf_franka_sizeof_casadi_real(void);
-const char* dpcbf_franka_manifest_hash(void) { return "ea1d1075b4043fdb5a4dd0eeaac521817316ba3493de63ca9a7d0ea484cb7be1"; }
+const char* dpcbf_franka_manifest_hash(void) { return "db09679818e54531429ad7b6bf822bcde634cc85655f624dfb6ce4118d7ec401"; }
 int dpcbf_franka_sizeof_casadi_int(void) { return (int)sizeof(casadi_int); }
 int dpcbf_franka_sizeof_casadi_real(void) { return (int)sizeof(casadi_real); }
