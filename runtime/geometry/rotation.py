@@ -124,7 +124,8 @@ def project_points(points_w: Array, rot_wp: Array) -> Array:
     -------
     (K, 2) array [m]
     """
-    return np.asarray(points_w, dtype=float) @ rot_wp[:, :2]
+    out: Array = np.asarray(points_w, dtype=float) @ rot_wp[:, :2]
+    return out
 
 
 def skew(w: Array) -> Array:

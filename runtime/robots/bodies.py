@@ -100,7 +100,8 @@ def _origin(elem: ET.Element) -> tuple[Array, Array]:
 
 def _box_corners(size: Array) -> Array:
     s = np.array([[i, j, k] for i in (-1, 1) for j in (-1, 1) for k in (-1, 1)], dtype=float)
-    return 0.5 * s * size
+    out: Array = 0.5 * s * size
+    return out
 
 
 def collision_points(urdf: Path | None = None) -> dict[str, Array]:
