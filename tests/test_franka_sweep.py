@@ -66,6 +66,24 @@ def test_tiny_sweep_writes_its_outputs(tmp_path: Path) -> None:
     assert main(["--out", str(out), "--report-only"]) == 0 and (out / "summary.md").read_text() == md
 
 
+def test_resume_runs_only_the_missing_points(tmp_path: Path) -> None:
+    """--resume keeps the successful records of DIR, runs the rest (a failed one again) and adds the wall times."""
+    out = tmp_path / "sweep"
+    args = ["--out", str(out), "--workers", "0", "--duration", "0.05", "--trigger", "latched", "--kappa", "100",
+            "--gamma", "5", "--tau", "10"]
+    assert main([*args, "--padding", "uniform"]) == 0
+    kept = json.loads((out / "records.jsonl").read_text())
+    failed = {"name": "weighted-latched-k100-g5-t10", "error": "boom"}
+    (out / "records.jsonl").write_text(json.dumps(kept) + "\n" + json.dumps(failed) + "\n")
+    (out / "sweep_meta.json").write_text(json.dumps({"grid": "full", "wall_time_s": 100.0, "workers": 2}))
+    assert main([*args, "--resume", "--padding", "uniform", "weighted"]) == 0
+    recs = {r["name"]: r for r in map(json.loads, (out / "records.jsonl").read_text().splitlines())}
+    assert recs["uniform-latched-k100-g5-t10"] == kept  # not run again
+    rerun = recs["weighted-latched-k100-g5-t10"]
+    assert "error" not in rerun and rerun["duration"] == 0.05
+    assert json.loads((out / "sweep_meta.json").read_text())["wall_time_s"] > 100.0
+
+
 def test_a_failing_run_is_recorded_not_raised(tmp_path: Path) -> None:
     rec = run_point(GridPoint("weighted", "latched", 100.0, 5.0, 10.0), str(tmp_path / "missing.json"))
     assert "error" in rec and rec["name"] == "weighted-latched-k100-g5-t10"

@@ -1,5 +1,6 @@
-"""``python -m sims.franka.sweep --out DIR [--workers 2] [--grid split|full] [--duration S]``: the paper's
-parameters of Simulation 2 swept (issue 9 item 5). ``--report-only`` rewrites the report of DIR.
+"""``python -m sims.franka.sweep --out DIR [--workers 2] [--grid split|full] [--duration S]
+[--resume]``: the paper's parameters of Simulation 2 swept (issue 9 item 5). ``--report-only`` rewrites the
+report of DIR; ``--resume`` keeps DIR's successful records and runs only the missing points.
 
 Each grid point is one run of the shipped scene (``sims/franka/scenario.json``) with an override merged
 into its data (:func:`sims.config.merge`, as a scenario file's keys override its ``extends`` base):
@@ -213,6 +214,8 @@ def main(argv: list[str] | None = None) -> int:
         p.add_argument(f"--{name}", nargs="+", choices=vals, default=None, help=f"restrict the grid's {name}")
     for name in ("kappa", "gamma", "tau"):
         p.add_argument(f"--{name}", nargs="+", type=float, default=None, help=f"restrict the grid's {name}")
+    p.add_argument("--resume", action="store_true",
+                   help="keep the records already in DIR/records.jsonl and run only the missing points")
     p.add_argument("--report-only", action="store_true",
                    help="rewrite summary.md and sweep.png from DIR/records.jsonl and DIR/sweep_meta.json")
     args = p.parse_args(argv)
@@ -229,7 +232,8 @@ def main(argv: list[str] | None = None) -> int:
         p.error("the restrictions leave no grid point")
     args.out.mkdir(parents=True, exist_ok=True)
     path = args.out / "records.jsonl"
-    path.write_text("")
+    kept = _kept_records(path, points) if args.resume else {}
+    path.write_text("".join(json.dumps(r) + "\n" for r in kept.values()))
     t0 = time.perf_counter()
 
     def sink(rec: dict[str, Any]) -> None:
@@ -240,18 +244,41 @@ def main(argv: list[str] | None = None) -> int:
                                     f"({rec['closest_body']}) wall={rec['wall_time_s']:.1f} s"),
               file=sys.stderr, flush=True)
 
-    recs = run_sweep(points, workers=args.workers, scenario=str(args.scenario), duration=args.duration,
-                     sink=sink)
+    todo = [g for g in points if g.name not in kept]
+    new = run_sweep(todo, workers=args.workers, scenario=str(args.scenario), duration=args.duration,
+                    sink=sink) if todo else []
+    by_name = {**kept, **{r["name"]: r for r in new}}
+    recs = [by_name[g.name] for g in points]
     path.write_text("".join(json.dumps(r) + "\n" for r in recs))  # grid order
     wall = time.perf_counter() - t0
     restricted = len(points) < len(grid(args.grid))
     label = f"{args.grid}, restricted" if restricted else args.grid
+    if kept:  # the wall time of a resumed sweep adds the earlier runs' time
+        prev = _previous_wall(args.out / "sweep_meta.json")
+        wall += prev
     meta = {"grid": label, "wall_time_s": wall, "workers": args.workers}
     (args.out / "sweep_meta.json").write_text(json.dumps(meta) + "\n")
     for w in write_report(recs, args.out, **meta):
         print(f"wrote {w}")
     print(f"wrote {path} ({len(recs)} runs, {wall:.0f} s wall)")
     return 0
+
+
+def _kept_records(path: Path, points: Sequence[GridPoint]) -> dict[str, dict[str, Any]]:
+    """Records of ``path`` that belong to ``points`` and did not fail (a failed run is run again)."""
+    names = {g.name for g in points}
+    if not path.exists():
+        return {}
+    recs = [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+    return {r["name"]: r for r in recs if r.get("name") in names and "error" not in r}
+
+
+def _previous_wall(meta: Path) -> float:
+    """Wall time [s] recorded by the earlier part of a resumed sweep (0 if none)."""
+    try:
+        return float(json.loads(meta.read_text())["wall_time_s"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return 0.0
 
 
 def _report_only(p: argparse.ArgumentParser, out: Path) -> int:
