@@ -11,12 +11,13 @@ with u_k the input applied over [t_k, t_{k+1}] and the linear class-K function �
 predicted_k ≥ 0 (up to its tolerance and any tightening of h); the realized value tells whether the motion
 delivered it. A violation is realized_k < −1e-3 (1 + |h_k|); a model shortfall is realized_k < predicted_k −
 :data:`MODEL_GAP`. Violations are split by the QP status of step k (``failing``: relaxed / brake; otherwise
-``satisfied``).
+``satisfied``). :func:`cbf_steps` returns the per-step arrays, which :mod:`sims.cbf_condition_plot` draws.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -48,6 +49,42 @@ def _per_obstacle(h: Any, active: Any, lf: Any, lg: Any, u: Any) -> tuple[np.nda
     return h, active, lf, lg, u
 
 
+@dataclass(frozen=True)
+class CbfSteps:
+    """Per-step arrays of the CBF condition, steps k = 0 … n − 2, one column per obstacle / pair.
+
+    ``realized`` and ``predicted`` [1/s] (module docstring) are (n − 1, k) and meaningful where ``imposed``;
+    ``violation`` ⊂ ``imposed``; ``failing`` (n − 1,) marks the steps whose QP was relaxed or braked; ``t``
+    (n − 1,) is t_k = k·dt [s].
+    """
+
+    t: np.ndarray
+    h: np.ndarray
+    realized: np.ndarray
+    predicted: np.ndarray
+    imposed: np.ndarray
+    violation: np.ndarray
+    failing: np.ndarray
+
+
+def cbf_steps(h: Any, active: Any, lf: Any, lg: Any, u: Any, status: Sequence[str], *, dt: float,
+              gamma: float) -> CbfSteps:
+    """The per-step arrays behind :func:`cbf_condition` (same arguments; no ``use_cbf``)."""
+    h, active, lf, lg, u = _per_obstacle(h, active, lf, lg, u)
+    n = h.shape[0]
+    if len(status) != n:
+        raise InvalidParameterError("cbf_condition needs one status per step", status=len(status), steps=n)
+    h0, h1 = h[:-1], h[1:]
+    imposed = active[:-1] & np.isfinite(h0) & np.isfinite(h1)
+    with np.errstate(invalid="ignore"):  # h = +inf below the speed floor: such steps are not imposed
+        realized = (h1 - h0) / dt + gamma * h0
+        predicted = lf[:-1] + np.einsum("ikm,im->ik", lg[:-1], u[:-1]) + gamma * h0
+        viol = imposed & (realized < -VIOLATION_TOL * (1.0 + np.abs(h0)))
+    failing = np.array([s in _FAILING for s in status[:-1]], dtype=bool)
+    return CbfSteps(t=dt * np.arange(max(n - 1, 0)), h=h0, realized=realized, predicted=predicted,
+                    imposed=imposed, violation=viol, failing=failing)
+
+
 def cbf_condition(h: Any, active: Any, lf: Any, lg: Any, u: Any, status: Sequence[str], *, dt: float,
                   gamma: float, use_cbf: bool = True) -> dict[str, Any]:
     """Realized versus predicted CBF condition over the imposed steps (module docstring).
@@ -73,29 +110,19 @@ def cbf_condition(h: Any, active: Any, lf: Any, lg: Any, u: Any, status: Sequenc
         ``imposed_steps``, ``violations`` (+ ``_qp_satisfied`` / ``_qp_failing``), ``min_realized``,
         ``min_predicted``, ``model_shortfalls``, ``min_model_gap`` (realized − predicted) [1/s].
     """
-    h, active, lf, lg, u = _per_obstacle(h, active, lf, lg, u)
-    n = h.shape[0]
-    if len(status) != n:
-        raise InvalidParameterError("cbf_condition needs one status per step", status=len(status), steps=n)
-    if n < 2 or not use_cbf:
+    c = cbf_steps(h, active, lf, lg, u, status, dt=dt, gamma=gamma)
+    if len(status) < 2 or not use_cbf or not c.imposed.any():
         return dict(EMPTY)
-    h0, h1 = h[:-1], h[1:]
-    imposed = active[:-1] & np.isfinite(h0) & np.isfinite(h1)
-    with np.errstate(invalid="ignore"):  # h = +inf below the speed floor: such steps are not imposed
-        realized = (h1 - h0) / dt + gamma * h0
-        predicted = lf[:-1] + np.einsum("ikm,im->ik", lg[:-1], u[:-1]) + gamma * h0
-        viol = imposed & (realized < -VIOLATION_TOL * (1.0 + np.abs(h0)))
-        gap = realized - predicted
-    failing = np.array([s in _FAILING for s in status[:-1]])[:, None]
-    if not imposed.any():
-        return dict(EMPTY)
+    imposed, viol, failing = c.imposed, c.violation, c.failing[:, None]
+    with np.errstate(invalid="ignore"):
+        gap = c.realized - c.predicted
     return {
         "imposed_steps": int(imposed.sum()),
         "violations": int(viol.sum()),
         "violations_qp_satisfied": int((viol & ~failing).sum()),
         "violations_qp_failing": int((viol & failing).sum()),
-        "min_realized": float(realized[imposed].min()),
-        "min_predicted": float(predicted[imposed].min()),
+        "min_realized": float(c.realized[imposed].min()),
+        "min_predicted": float(c.predicted[imposed].min()),
         "model_shortfalls": int((imposed & (gap < -MODEL_GAP)).sum()),
         "min_model_gap": float(gap[imposed].min()),
     }

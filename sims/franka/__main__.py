@@ -3,8 +3,9 @@
 Runs Simulation 2 (paper section VI-B) and writes into DIR (default ``out/franka/cbf`` or
 ``out/franka/nocbf``): ``fig5_scene.png`` (arm, block and cube at t = 0 and 1.2 s, top view of the block
 path and of the reference arc), ``fig6_barrier.png`` (h and d_min over time), ``bodies_distance.png``
-(every body's signed distance over time, body referee), ``metrics.json`` and, with ``--gif``, ``arm.gif``
-(3D animation of the arm, the block and the obstacles; :mod:`sims.franka.animation`).
+(every body's signed distance over time, body referee), with the CBF ``cbf_condition.png`` (realized
+versus predicted ḣ + γh at every imposed step; :mod:`sims.cbf_condition_plot`), ``metrics.json`` and, with
+``--gif``, ``arm.gif`` (3D animation of the arm, the block and the obstacles; :mod:`sims.franka.animation`).
 The summary line gives the body referee's verdict (``collided``: every URDF collision body, hand and
 fingers included, and the block) and the block's alone (``collided_block``).
 Exit status 0 on a completed run, whatever the outcome; the outcome is in ``metrics.json``.
@@ -49,6 +50,12 @@ def main(argv: list[str] | None = None) -> int:
     written = [out / "metrics.json", figure_scene(sc, res, out / "fig5_scene.png"),
                figure_barrier(sc, res, out / "fig6_barrier.png"),
                figure_bodies(res, out / "bodies_distance.png")]
+    if use_cbf:
+        from sims.cbf_condition_plot import figure_cbf_condition
+
+        written.append(figure_cbf_condition(
+            res.h, res.active, res.lf, res.lg, res.wrench, res.status, out / "cbf_condition.png", dt=sc.dt,
+            gamma=sc.qp.gamma, labels=list(res.pairs), title="Simulation 2"))
     if args.gif:
         from sims.franka.animation import animation_gif
 

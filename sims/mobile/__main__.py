@@ -2,7 +2,9 @@
 
 Runs Simulation 1 (paper section VI-A) and writes into DIR (default ``out/mobile/cbf`` or
 ``out/mobile/nocbf``): ``fig3_scene.png`` (scene at t = 0 and three later instants), ``fig4_barrier.png``
-(h and d_min per obstacle over time), ``metrics.json`` and, with ``--gif``, ``scene.gif``.
+(h and d_min per obstacle over time), with the CBF ``cbf_condition.png`` (realized versus predicted
+ḣ + γh per obstacle at every imposed step; :mod:`sims.cbf_condition_plot`), ``metrics.json`` and, with
+``--gif``, ``scene.gif``.
 Exit status 0 on a completed run, whatever the outcome; the outcome is in ``metrics.json``.
 """
 
@@ -45,6 +47,12 @@ def main(argv: list[str] | None = None) -> int:
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
     written = [out / "metrics.json", figure_scene(sc, res, out / "fig3_scene.png"),
                figure_barrier(sc, res, out / "fig4_barrier.png")]
+    if use_cbf:
+        from sims.cbf_condition_plot import figure_cbf_condition
+
+        written.append(figure_cbf_condition(
+            res.h, res.active, res.lf, res.lg, res.u, res.status, out / "cbf_condition.png", dt=sc.dt,
+            gamma=sc.qp.gamma, labels=[o.name for o in sc.obstacles], title="Simulation 1"))
     if args.gif:
         written.append(animation_gif(sc, res, out / "scene.gif"))
     t = metrics["timing_us"]["total"]
