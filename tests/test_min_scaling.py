@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapes import random_convex_polygon, random_pair
 
-from codegen.reference import dual_lower_bound, ipopt_min_scaling, upper_bound
+from codegen.reference import dual_lower_bound, ipopt_min_scaling, ipopt_min_scaling_epigraph, upper_bound
 from runtime import min_scaling
 from runtime.errors import (
     DegeneratePolygonError,
@@ -23,30 +23,25 @@ from runtime.errors import (
 N_IPOPT = int(os.environ.get("DPCBF_N_IPOPT_PAIRS", "10000"))
 
 
-def _kappa(rng: np.random.Generator) -> float:
-    return float(10 ** rng.uniform(np.log10(5), 2))
+def _kappa(rng: np.random.Generator, lo: float = 5.0, hi: float = 100.0) -> float:
+    return float(10 ** rng.uniform(np.log10(lo), np.log10(hi)))
 
 
-@pytest.mark.slow
-def test_matches_ipopt_on_random_pairs(solver) -> None:
-    """≥ 10,000 random pairs (3–8 vertices, sizes over two decades, poses, overlap and not, κ 5–100).
-
-    Every pair must converge. Where IPOPT succeeds (≥ 98 % of pairs) α* must match it to 1e-8; where it
-    stops at its iteration limit, α* is certified instead by weak duality: g(λ*) ≤ α* ≤ max(F_A, F_B)(z*),
-    both bounds evaluated by CasADi/IPOPT independently of the generated solver, must agree to 1e-8.
-    """
-    rng = np.random.default_rng(2026)
+def _check_against_reference(solver, seed: int, kappa_range: tuple[float, float], reference) -> None:
+    """N_IPOPT random pairs: every pair converges; α* matches ``reference`` (IPOPT) to 1e-8 where it succeeds
+    (≥ 98 % of pairs), else the duality certificate g(λ*) ≤ α* ≤ max(F_A, F_B)(z*) to 1e-8."""
+    rng = np.random.default_rng(seed)
     n_ipopt_fail, n_overlap, worst = 0, 0, 0.0
     failures = []
     for k in range(N_IPOPT):
         a, b = random_pair(rng)
-        kappa = _kappa(rng)
+        kappa = _kappa(rng, *kappa_range)
         r = solver.polygons(a, b, kappa, gradients=False)
         if not r.converged:
             failures.append((k, r.status))
             continue
         n_overlap += r.alpha < 1
-        ref = ipopt_min_scaling(a, b, kappa)
+        ref = reference(a, b, kappa)
         if ref.success:
             err = abs(r.alpha - ref.alpha) / max(1.0, abs(ref.alpha))
         else:
@@ -59,8 +54,34 @@ def test_matches_ipopt_on_random_pairs(solver) -> None:
     assert not failures, f"solver failed on {len(failures)} pairs: {failures[:5]}"
     assert n_ipopt_fail <= 0.02 * N_IPOPT, f"IPOPT failed on {n_ipopt_fail} pairs"
     assert 0.1 * N_IPOPT < n_overlap < 0.9 * N_IPOPT  # both regimes are exercised
-    print(f"\nworst relative α* error {worst:.2e}; "
-          f"IPOPT failures certified by duality {n_ipopt_fail}/{N_IPOPT}")
+    print(f"\nκ {kappa_range[0]:g}–{kappa_range[1]:g}: worst relative α* error {worst:.2e}; "
+          f"IPOPT failures certified by duality {n_ipopt_fail}/{N_IPOPT}; overlapping {n_overlap}/{N_IPOPT}")
+
+
+@pytest.mark.slow
+def test_matches_ipopt_on_random_pairs(solver) -> None:
+    """≥ 10,000 random pairs (3–8 vertices, sizes over two decades, poses, overlap and not, κ 5–100).
+
+    Every pair must converge. Where IPOPT succeeds (≥ 98 % of pairs) α* must match it to 1e-8; where it
+    stops at its iteration limit, α* is certified instead by weak duality: g(λ*) ≤ α* ≤ max(F_A, F_B)(z*),
+    both bounds evaluated by CasADi/IPOPT independently of the generated solver, must agree to 1e-8.
+    """
+    _check_against_reference(solver, 2026, (5.0, 100.0), ipopt_min_scaling)
+
+
+@pytest.mark.slow
+def test_matches_ipopt_at_high_kappa(solver) -> None:
+    """The same suite at κ log-uniform in [100, 3000] (issue 9 item 6), against the epigraph reference.
+
+    The reference of the test above fails at these κ (measured on 300 pairs: all three of its IPOPT attempts
+    stop at the iteration limit on 15 %, ending infeasible with α → 0; :mod:`codegen.reference`), which
+    would break the 2 % bound (and took 79 s for those 300 pairs), so the reference is
+    :func:`~codegen.reference.ipopt_min_scaling_epigraph`: the same problem with κ moved out of the
+    exponent, same IPOPT tol 1e-11. Tolerance 1e-8 relative, as above, i.e. the same agreement: measured at
+    N = 10,000 (seed 2027), worst 6.6e-11 (IPOPT's tol and the solver's are 1e-11), 14 IPOPT failures
+    certified by duality, 25 % overlapping pairs, 149 s wall on the 2-core CI-like machine.
+    """
+    _check_against_reference(solver, 2027, (100.0, 3000.0), ipopt_min_scaling_epigraph)
 
 
 def _fd_grad(fun, v: np.ndarray, h: float) -> np.ndarray:
