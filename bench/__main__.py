@@ -64,6 +64,13 @@ def hook_controller(quick: bool) -> dict[str, Any]:
     return _hook(lambda: bench_controller(0.2 if quick else WALL_TARGET_DURATION_S))
 
 
+def hook_native_step(quick: bool) -> dict[str, Any]:
+    """Controller step, Python path vs one-call C path, side by side (``bench.native_step_bench``)."""
+    from bench.native_step_bench import bench_native_step
+
+    return _hook(lambda: bench_native_step(*((0.2, 1) if quick else (60.0, 2))))
+
+
 def _timer_overhead_ns(n: int = 2000) -> float:
     pc = time.perf_counter_ns
     samples = []
@@ -112,6 +119,7 @@ def run(out: Path, quick: bool) -> dict[str, Any]:
     res["cbf2d"] = hook_cbf2d(quick)
     res["cbf3d"] = hook_cbf3d(quick)
     res["controller"] = hook_controller(quick)
+    res["native_step"] = hook_native_step(quick)
     res["meta"]["loadavg_after"] = [round(x, 2) for x in os.getloadavg()]
     res["meta"]["wall_time_s"] = time.perf_counter() - t0
     return res

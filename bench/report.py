@@ -154,7 +154,8 @@ def render(res: dict[str, Any]) -> str:
     out += _table(["N", "C harness", "CasADi VM", "IPOPT", "Clarabel", "SCS"], _agree_rows(by_n))
     out += ["## Targets (medians)", ""]
     out += _table(["target", "measured", "limit", "status"],
-                  _target_rows(ms["targets"] + (res.get("controller") or {}).get("targets", [])))
+                  _target_rows(ms["targets"] + (res.get("controller") or {}).get("targets", [])
+                               + (res.get("native_step") or {}).get("targets", [])))
     if res.get("ms_worst"):
         from bench.ms_worst import render_worst
 
@@ -163,6 +164,10 @@ def render(res: dict[str, Any]) -> str:
     if rows:
         out += ["## CBF evaluations and controller", ""]
         out += _table(["what", "median µs", "p99 µs", "notes"], rows)
+    if res.get("native_step"):
+        from bench.native_step_bench import render_native_step
+
+        out += render_native_step(res["native_step"])
     if ms["errors"]:
         out += ["Methods that failed: " + "; ".join(f"{k}: {v}" for k, v in ms["errors"].items()), ""]
     out += [f"Machine: {res['meta']['machine']}; load average before/after "

@@ -174,6 +174,51 @@ STRUCTS: tuple[Struct, ...] = (
         _i("rate_mode", "0 analytic alpha0_dot from the witness points, 1 eq. 38"),
         _i("grad_mode", "0 gradients only when active, 1 also where eq. 36 is off (|v_rel| >= v_floor)"),
     )),
+    Struct("step2d_result", "One control step of step2d_call (the whole CBF-QP step, issue 12 item 3).", (
+        _d("u", "applied input (first m entries)", 4),
+        _d("u_ref", "the reference input as received (first m entries)", 4),
+        _d("link", "index into runtime.control.records.STATUSES of the link that delivered u"),
+        _d("max_violation", "largest remaining violation of a sent row at u [1/s]"),
+        _d("n_rows", "rows sent to the QP (integral value)"),
+        _d("solves", "KKT systems solved by the exact QP (integral value)"),
+        _d("hard_failure", "1.0 iff the hard QP did not deliver (relaxed or brake)"),
+        _d("failed", "obstacle whose barrier or rates were rejected, -1 otherwise"),
+        _d("t_barrier", "seconds in the barrier evaluations and Lie derivatives"),
+        _d("t_qp", "seconds in the rows and the fallback chain"),
+    ), packed_doubles=True),
+    Struct("step2d_row", "One obstacle's row of a step2d_call (the StepRecord entries of obstacle j).", (
+        _d("h", "alpha - alpha0 (eq. 36); +inf below the speed floor"),
+        _d("alpha", "alpha of eq. 42; +inf below the speed floor"),
+        _d("alpha0", "eq. 37 or the constant"),
+        _d("alpha0_dot", "[1/s]"),
+        _d("d_min", "exact polygon distance [m]"),
+        _d("active", "1.0 iff the row constrains u (eq. 36 trigger and the speed floor)"),
+        _d("lf", "L_f h (eq. 40, alpha0_dot included) [1/s], 0 when inactive"),
+        _d("slack", "relaxation the applied u needs [1/s] (relaxed link only, else 0)"),
+        _d("lg", "L_g h (first m entries) [1/s per input unit], 0 when inactive", 4),
+    ), packed_doubles=True),
+    Struct("step2d_args", "The whole CBF-QP control step of a planar body among k obstacles in one call "
+           "(csrc/step2d.c: barriers, Lie derivatives, rows of eq. 41, fallback chain, exact dense QP).", (
+        _p("bars", "const double *", "k dp2d_args, one per obstacle (their state and out are not used)",
+           target="dp2d_args"),
+        _p("x", "const double *", "inputs: u_ref (m), u_brake (m), A's p (2), theta, v (2), drift (5), input "
+           "matrix (5 x m row-major), then 13 per obstacle: p_B (2), theta_B, v_B (2), omega_B, omega_A, "
+           "drift of B (5), couple flag (csrc/step2d.c)"),
+        _p("weights", "const double *", "W of |u - u_ref|^2_W, (m, m) row-major, SPD"),
+        _p("lo", "const double *", "input lower bounds (m)"),
+        _p("hi", "const double *", "input upper bounds (m)"),
+        _p("out", "double *", "the step", target="step2d_result"),
+        _p("rows", "double *", "k row records", target="step2d_row"),
+        _d("gamma", "linear class-K gain of eq. 41 [1/s] (> 0)"),
+        _d("rho1", "linear slack weight of the relaxed QP (>= 0)"),
+        _d("rho2", "quadratic slack weight of the relaxed QP (>= 0)"),
+        _d("lg_floor", "|L_g h| below which a row has no control authority"),
+        _d("accept_tol", "largest normalised row violation accepted from the hard QP [input units]"),
+        _i("m", "inputs, 1 <= m <= 4"),
+        _i("k", "obstacles, 1 <= k <= 6"),
+        _i("has_brake", "1: u_brake is the last link; 0: an exhausted chain returns STEP2D_INFEASIBLE"),
+        _i("shortcut", "1: u_ref is returned when it satisfies every row and the box"),
+    )),
 )
 
 #: Shape input codes (name, code, error class, message); a driver returns SHAPE_A - code or SHAPE_B - code.
@@ -224,6 +269,19 @@ STATUSES: tuple[Status, ...] = (
     Status("HULL2D_BAD_COUNT", -50, "InvalidParameterError", "hull2d: point count outside [1, HULL2D_MAX]"),
     Status("HULL2D_NONFINITE", -51, "NonFiniteInputError", "hull2d: NaN or inf coordinate"),
     Status("HULL2D_BAD_TOL", -52, "InvalidParameterError", "hull2d: rel_tol must be finite and >= 0"),
+    Status("STEP2D_BAD_SIZE", -60, "InvalidParameterError", "control step: m outside [1, 4] or k outside "
+           "[1, 6]"),
+    Status("STEP2D_NONFINITE", -61, "NonFiniteInputError", "control step: u_ref or a state rate or input "
+           "matrix holds NaN or inf"),
+    Status("STEP2D_ROW_NONFINITE", -62, "NonFiniteInputError", "non-finite CBF row (-Gamma(h) - L_f h or "
+           "L_g h)"),
+    Status("STEP2D_INFEASIBLE", -63, "QpInfeasibleError", "no input satisfies the CBF rows (QP and slack "
+           "relaxation failed, or a violated row has no control authority) and no braking input was given; "
+           "pass u_brake"),
+    Status("STEP2D_BRAKE_NONFINITE", -64, "NonFiniteInputError", "u_brake must be finite (the last link of "
+           "the fallback chain)"),
+    Status("STEP2D_STATE_TOO_LARGE", -65, "NonFiniteInputError", "the state is too large: d_min, alpha0 or "
+           "its rate is not finite"),
 )
 
 FLAGS: tuple[Flag, ...] = (
@@ -264,6 +322,8 @@ DRIVERS: tuple[Driver, ...] = (
            "HULL2D_BAD_COUNT / HULL2D_NONFINITE / HULL2D_BAD_TOL"),
     Driver("dp3d_call", "int", (("a", "const dp3d_args *"),), "3D pipeline on one struct"),
     Driver("dp2d_call", "int", (("a", "const dp2d_args *"),), "2D pipeline on one struct"),
+    Driver("step2d_call", "int", (("a", "const step2d_args *"),), "the whole 2D CBF-QP control step on one "
+           "struct"),
     Driver("poly_distance2d", "int", (("a", _P), ("na", _I), ("b", _P), ("nb", _I),
            ("out", "distance2d_result *")), "exact distance of two convex CCW polygons"),
     Driver("workspace_check", "int", (), "0, or WORKSPACE if a generated function needs more work memory "

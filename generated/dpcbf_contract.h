@@ -38,6 +38,12 @@ typedef enum {
     DPCBF_HULL2D_BAD_COUNT = -50, /* hull2d: point count outside [1, HULL2D_MAX] */
     DPCBF_HULL2D_NONFINITE = -51, /* hull2d: NaN or inf coordinate */
     DPCBF_HULL2D_BAD_TOL = -52, /* hull2d: rel_tol must be finite and >= 0 */
+    DPCBF_STEP2D_BAD_SIZE = -60, /* control step: m outside [1, 4] or k outside [1, 6] */
+    DPCBF_STEP2D_NONFINITE = -61, /* control step: u_ref or a state rate or input matrix holds NaN or inf */
+    DPCBF_STEP2D_ROW_NONFINITE = -62, /* non-finite CBF row (-Gamma(h) - L_f h or L_g h) */
+    DPCBF_STEP2D_INFEASIBLE = -63, /* no input satisfies the CBF rows (QP and slack relaxation failed, or a violated row has no control authority) and no braking input was given; pass u_brake */
+    DPCBF_STEP2D_BRAKE_NONFINITE = -64, /* u_brake must be finite (the last link of the fallback chain) */
+    DPCBF_STEP2D_STATE_TOO_LARGE = -65, /* the state is too large: d_min, alpha0 or its rate is not finite */
 } dpcbf_status;
 
 /* Shape codes, combined as DPCBF_SHAPE_A - code or DPCBF_SHAPE_B - code. */
@@ -166,6 +172,55 @@ typedef struct {
     int grad_mode; /* 0 gradients only when active, 1 also where eq. 36 is off (|v_rel| >= v_floor) */
 } dpcbf_dp2d_args;
 
+/* One control step of step2d_call (the whole CBF-QP step, issue 12 item 3). */
+typedef struct {
+    double u[4]; /* applied input (first m entries) */
+    double u_ref[4]; /* the reference input as received (first m entries) */
+    double link; /* index into runtime.control.records.STATUSES of the link that delivered u */
+    double max_violation; /* largest remaining violation of a sent row at u [1/s] */
+    double n_rows; /* rows sent to the QP (integral value) */
+    double solves; /* KKT systems solved by the exact QP (integral value) */
+    double hard_failure; /* 1.0 iff the hard QP did not deliver (relaxed or brake) */
+    double failed; /* obstacle whose barrier or rates were rejected, -1 otherwise */
+    double t_barrier; /* seconds in the barrier evaluations and Lie derivatives */
+    double t_qp; /* seconds in the rows and the fallback chain */
+} dpcbf_step2d_result;
+typedef char dpcbf_step2d_result_is_packed[sizeof(dpcbf_step2d_result) == 16 * sizeof(double) ? 1 : -1];
+
+/* One obstacle's row of a step2d_call (the StepRecord entries of obstacle j). */
+typedef struct {
+    double h; /* alpha - alpha0 (eq. 36); +inf below the speed floor */
+    double alpha; /* alpha of eq. 42; +inf below the speed floor */
+    double alpha0; /* eq. 37 or the constant */
+    double alpha0_dot; /* [1/s] */
+    double d_min; /* exact polygon distance [m] */
+    double active; /* 1.0 iff the row constrains u (eq. 36 trigger and the speed floor) */
+    double lf; /* L_f h (eq. 40, alpha0_dot included) [1/s], 0 when inactive */
+    double slack; /* relaxation the applied u needs [1/s] (relaxed link only, else 0) */
+    double lg[4]; /* L_g h (first m entries) [1/s per input unit], 0 when inactive */
+} dpcbf_step2d_row;
+typedef char dpcbf_step2d_row_is_packed[sizeof(dpcbf_step2d_row) == 12 * sizeof(double) ? 1 : -1];
+
+/* The whole CBF-QP control step of a planar body among k obstacles in one call (csrc/step2d.c: barriers, Lie derivatives, rows of eq. 41, fallback chain, exact dense QP). */
+typedef struct {
+    dpcbf_dp2d_args *bars; /* k dp2d_args, one per obstacle (their state and out are not used) */
+    const double *x; /* inputs: u_ref (m), u_brake (m), A's p (2), theta, v (2), drift (5), input matrix (5 x m row-major), then 13 per obstacle: p_B (2), theta_B, v_B (2), omega_B, omega_A, drift of B (5), couple flag (csrc/step2d.c) */
+    const double *weights; /* W of |u - u_ref|^2_W, (m, m) row-major, SPD */
+    const double *lo; /* input lower bounds (m) */
+    const double *hi; /* input upper bounds (m) */
+    dpcbf_step2d_result *out; /* the step */
+    dpcbf_step2d_row *rows; /* k row records */
+    double gamma; /* linear class-K gain of eq. 41 [1/s] (> 0) */
+    double rho1; /* linear slack weight of the relaxed QP (>= 0) */
+    double rho2; /* quadratic slack weight of the relaxed QP (>= 0) */
+    double lg_floor; /* |L_g h| below which a row has no control authority */
+    double accept_tol; /* largest normalised row violation accepted from the hard QP [input units] */
+    int m; /* inputs, 1 <= m <= 4 */
+    int k; /* obstacles, 1 <= k <= 6 */
+    int has_brake; /* 1: u_brake is the last link; 0: an exhausted chain returns STEP2D_INFEASIBLE */
+    int shortcut; /* 1: u_ref is returned when it satisfies every row and the box */
+} dpcbf_step2d_args;
+
 /* Hand-written drivers (codegen/csrc). */
 /* alpha* of two LSE-padded polygons; out: ms_result as double[7] */
 DPCBF_EXPORT int dpcbf_min_scaling_pp(const double *va, int na, const double *vb, int nb, double kappa, const double *warm, int max_iter, double tol, double *out, double *grad_a, double *grad_b, double *dz_a, double *dz_b);
@@ -187,6 +242,8 @@ DPCBF_EXPORT int dpcbf_hull2d(const double *pts, int n, double rel_tol, int *idx
 DPCBF_EXPORT int dpcbf_dp3d_call(const dpcbf_dp3d_args *a);
 /* 2D pipeline on one struct */
 DPCBF_EXPORT int dpcbf_dp2d_call(const dpcbf_dp2d_args *a);
+/* the whole 2D CBF-QP control step on one struct */
+DPCBF_EXPORT int dpcbf_step2d_call(const dpcbf_step2d_args *a);
 /* exact distance of two convex CCW polygons */
 DPCBF_EXPORT int dpcbf_poly_distance2d(const double *a, int na, const double *b, int nb, dpcbf_distance2d_result *out);
 /* 0, or WORKSPACE if a generated function needs more work memory than the compiled buffers: call once at load */
@@ -206,5 +263,8 @@ DPCBF_EXPORT int dpcbf_dp3d_args_size(void);
 DPCBF_EXPORT int dpcbf_distance2d_result_size(void);
 DPCBF_EXPORT int dpcbf_dp2d_result_size(void);
 DPCBF_EXPORT int dpcbf_dp2d_args_size(void);
+DPCBF_EXPORT int dpcbf_step2d_result_size(void);
+DPCBF_EXPORT int dpcbf_step2d_row_size(void);
+DPCBF_EXPORT int dpcbf_step2d_args_size(void);
 
 #endif /* DPCBF_CONTRACT_H */

@@ -20,6 +20,11 @@ Links, in order (the status says which one delivered u; counts are kept in ``sta
    Without one, :class:`~runtime.errors.QpInfeasibleError` is raised with the rows as context. u_ref is
    never passed through unchecked, and no link returns a non-finite or stale input.
 
+With ``exact=True`` both QPs are solved by the exact dense active-set solver of
+:mod:`runtime.control.dense_qp` instead of OSQP (same links, same checks; ``feasible_inexact`` cannot
+occur and iterations are 0): the reference of the one-call C step (``codegen/csrc/step2d.c``,
+:mod:`runtime.control.native_step`).
+
 Both QPs are set up once with a fixed sparsity for ``k`` CBF rows; a row slot not used in a step gets
 l = −inf, so the trigger can switch rows on and off without a new setup. Every solve updates q and, where
 they changed, the CBF rows of l and the values of A, and warm-starts from the previous solution.
@@ -36,6 +41,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from runtime.barriers.barrier import Array, dot
+from runtime.control.dense_qp import DenseQp
 from runtime.control.osqp_backend import CONVERGED, OSQP_INFTY, USABLE, OsqpBackend, OsqpResult
 from runtime.control.problem import CbfProblem, max_violation, row_violation, slack, violation
 from runtime.control.records import (
@@ -124,15 +130,19 @@ class FallbackChain:
         OSQP settings of both QPs.
     fast_path : bool or None
         See :class:`~runtime.control.osqp_backend.OsqpBackend`.
+    exact : bool
+        Solve both QPs with :class:`~runtime.control.dense_qp.DenseQp` instead of OSQP (module docstring).
     """
 
     def __init__(self, W: Array, lo: Array, hi: Array, k: int, rho1: float, rho2: float, accept_tol: float,
-                 shortcut_reference: bool, settings: dict[str, Any], fast_path: bool | None = None) -> None:
+                 shortcut_reference: bool, settings: dict[str, Any], fast_path: bool | None = None,
+                 exact: bool = False) -> None:
         self.W, self.m, self.k = W, W.shape[0], k
         self._w_rows: list[list[float]] = W.tolist()
         self._lo: list[float] = lo.tolist()
         self._hi: list[float] = hi.tolist()
         self.accept_tol, self.shortcut_reference = accept_tol, shortcut_reference
+        self.rho1, self.rho2, self.exact = rho1, rho2, exact
         self.stats = ChainStats()
         self.hard = hard_qp(W, lo, hi, k, settings, fast_path)
         self.relaxed = relaxed_qp(W, lo, hi, k, rho1, rho2, settings, fast_path)
@@ -145,11 +155,15 @@ class FallbackChain:
             if self.shortcut_reference and violation(ur, gn, bn, self._lo, self._hi) <= 0.0:
                 return self._done(ur, STATUS_REFERENCE, 0, [0.0] * p.k, 0.0)
             if not p.beyond_reach:  # a row out of every admissible input's reach: the hard QP is infeasible
-                u, exact, it = self._solve(self.hard, ur, gn, bn)
+                if self.exact:
+                    u = self._dense(p, relaxed=False)
+                    exact, it = u is not None, 0
+                else:
+                    u, exact, it = self._solve(self.hard, ur, gn, bn)
                 iters += it
                 # u is clipped to the box (_accept), so only the rows can fail the check
                 ok = u is not None and row_violation(u, gn, bn) <= self.accept_tol
-                if not (ok and exact):
+                if not (ok and exact) and not self.exact:
                     # ADMM stalls on nearly parallel rows/bounds or a degenerate feasible set: try the exact
                     # active-set solution around its iterate before settling for it or relaxing.
                     u_exact = refine(ur, self.W, gn, bn, self._lo, self._hi, u)
@@ -159,7 +173,10 @@ class FallbackChain:
                     return self._done(u, STATUS_OPTIMAL if exact else STATUS_INEXACT, iters, [0.0] * p.k,
                                       max_violation(p, u))
             self.stats.hard_failures += 1
-            u, _, it = self._solve(self.relaxed, ur, gn, bn)
+            if self.exact:
+                u, it = self._dense(p, relaxed=True), 0
+            else:
+                u, _, it = self._solve(self.relaxed, ur, gn, bn)
             iters += it
             if u is not None:
                 return self._done(u, STATUS_RELAXED, iters, slack(p, u), max_violation(p, u))
@@ -188,6 +205,11 @@ class FallbackChain:
     def _done(self, u: list[float], status: Status, iters: int, slack_: list[float], viol: float) -> Chained:
         self.stats.counts[status] += 1
         return u, status, iters, slack_, viol
+
+    def _dense(self, p: CbfProblem, relaxed: bool) -> _Maybe:
+        """The exact hard or relaxed QP of ``p`` (:mod:`runtime.control.dense_qp`), or None."""
+        return DenseQp(self._w_rows, p.u_ref, p.g, p.b, self._lo, self._hi, self.rho1, self.rho2,
+                       relaxed).solve()
 
     def _solve(self, qp: OsqpBackend, ur: list[float], gn: list[list[float]],
                bn: list[float]) -> tuple[_Maybe, bool, int]:

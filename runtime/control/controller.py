@@ -33,7 +33,7 @@ from runtime.barriers.barrier import (
     lie_derivatives,
     lie_derivatives_flat,
 )
-from runtime.control import params
+from runtime.control import dense_qp, params
 from runtime.control.chain import Chained, FallbackChain, as_list
 from runtime.control.class_k import GammaFn, as_gamma
 from runtime.control.osqp_backend import DEFAULT_OSQP_SETTINGS
@@ -70,6 +70,10 @@ class CbfQpController:
     osqp_fast_path : bool or None
         Call OSQP's compiled solver directly (None: where available, True: required, False: never); see
         :mod:`runtime.control.osqp_backend`.
+    qp_solver : {"osqp", "exact"}
+        OSQP with the exact active-set refinement (default), or the exact dense active-set solver of
+        :mod:`runtime.control.dense_qp` for both QPs (at most 4 inputs and 6 rows; the reference of the
+        one-call C step, :mod:`runtime.control.native_step`).
 
     Raises
     ------
@@ -92,6 +96,7 @@ class CbfQpController:
         shortcut_reference: bool = True,
         osqp_settings: dict[str, Any] | None = None,
         osqp_fast_path: bool | None = None,
+        qp_solver: str = "osqp",
     ) -> None:
         self.u_min, self.u_max = params.input_bounds(u_min, u_max)
         self.m = m = self.u_min.size
@@ -112,10 +117,16 @@ class CbfQpController:
         if osqp_fast_path is not None and not isinstance(osqp_fast_path, bool):  # `in` fails on arrays
             raise InvalidParameterError("osqp_fast_path must be None, True or False",
                                         osqp_fast_path=osqp_fast_path)
+        if qp_solver not in ("osqp", "exact"):
+            raise InvalidParameterError("qp_solver must be 'osqp' or 'exact'", qp_solver=qp_solver)
+        if qp_solver == "exact" and (m > dense_qp.M_MAX or self.k_max > dense_qp.R_MAX):
+            raise InvalidParameterError(f"qp_solver='exact' supports at most {dense_qp.M_MAX} inputs and "
+                                        f"{dense_qp.R_MAX} rows", m=m, max_constraints=self.k_max)
+        self.qp_solver = qp_solver
         self._lo, self._hi = self.u_min.tolist(), self.u_max.tolist()
         self._chain = FallbackChain(self.W, self.u_min, self.u_max, self.k_max, self.slack_linear,
                                     self.slack_quadratic, self.accept_tol, self.shortcut_reference, settings,
-                                    osqp_fast_path)
+                                    osqp_fast_path, exact=qp_solver == "exact")
 
     @property
     def stats(self) -> dict[str, int]:

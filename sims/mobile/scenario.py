@@ -150,9 +150,15 @@ class MobileQpConfig(QpConfig):
         Bounds on (u1 [rad/s], u2 [m/s²]) = (heading rate, acceleration); u_min < u_max elementwise.
     weights : (2,) array
         Diagonal of W in ‖u − u_ref‖²_W, > 0.
+    solver : {"osqp", "exact", "native"}
+        ``"osqp"``: :class:`runtime.control.CbfQpController` with OSQP (the default); ``"exact"``: the same
+        controller with the exact dense QP (``qp_solver="exact"``); ``"native"``: the whole step in one C
+        call (:class:`runtime.control.native_step.NativeCbfStep2D`; DP-CBF barriers with the eq. 36
+        trigger only), whose reference is ``"exact"``.
     """
 
     weights: Vector = vector(2, gt=0.0)
+    solver: str = choice(("osqp", "exact", "native"), default="osqp")
     u_min: Vector = vector(2)
     u_max: Vector = vector(2)
 

@@ -108,6 +108,20 @@ class SimResult:
     wall_time: float
 
 
+def make_controller(sc: Scenario, barriers: list[Any], solver: str | None = None) -> Any:
+    """The CBF-QP of the scenario's ``qp`` section over ``barriers``; ``solver`` overrides ``qp.solver``
+    ("osqp", "exact": :class:`CbfQpController`; "native": the one-call C step)."""
+    qp, solver = sc.qp, sc.qp.solver if solver is None else solver
+    if solver == "native":
+        from runtime.control.native_step import NativeCbfStep2D
+
+        return NativeCbfStep2D(barriers, qp.u_min, qp.u_max, weights=qp.weights, gamma=qp.gamma,
+                               slack_linear=qp.slack_linear, slack_quadratic=qp.slack_quadratic)
+    return CbfQpController(qp.u_min, qp.u_max, weights=qp.weights, gamma=qp.gamma,
+                           max_constraints=len(barriers), slack_linear=qp.slack_linear,
+                           slack_quadratic=qp.slack_quadratic, qp_solver=solver)
+
+
 def _evaluate(ego: BodyState, terms: list[ObstacleTerm]) -> list[CbfEvaluation]:
     """The barriers alone (no-CBF runs log h and d_min too)."""
     return [
@@ -124,15 +138,17 @@ def simulate(
     barrier_factory: BarrierFactory = default_barrier,
     progress: Callable[[int, int], None] | None = None,
     perception: Perception | None = None,
+    controller: Any = None,
 ) -> SimResult:
     """Run the scenario; see the module docstring for the step order. ``perception``: the obstacle
-    velocities the controller sees (:data:`Perception`; default the true ones)."""
+    velocities the controller sees (:data:`Perception`; default the true ones). ``controller``: called as
+    ``controller(barriers)`` for an object with ``step`` and ``stats`` as ``CbfQpController`` has (default:
+    :func:`make_controller` of the scenario's ``qp.solver``)."""
     wall0 = time.perf_counter()
     n, k, dt = sc.steps, len(sc.obstacles), sc.dt
     barriers = [barrier_factory(sc, j) for j in range(k)]
     qp = sc.qp
-    ctrl = CbfQpController(qp.u_min, qp.u_max, weights=qp.weights, gamma=qp.gamma, max_constraints=k,
-                           slack_linear=qp.slack_linear, slack_quadratic=qp.slack_quadratic)
+    ctrl = make_controller(sc, barriers) if controller is None else controller(barriers)
     motions = [o.motion for o in sc.obstacles]
     world = World(sc.robot.shape, [o.shape for o in sc.obstacles])
     gate = None

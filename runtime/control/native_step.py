@@ -1,0 +1,255 @@
+"""The whole CBF-QP control step of a planar body in one C call (issue 12 item 3): ``<model>_step2d_call``
+(``codegen/csrc/step2d.c``) evaluates every obstacle's 2D DP-CBF (the dp2d pipeline, eqs. 36–38, 42), the
+Lie derivatives (eq. 40), the normalised rows of eq. 41 and the fallback chain of
+:mod:`runtime.control.chain` with the exact dense QP of ``codegen/csrc/dense_qp.c``.
+
+The tested reference is the Python path :class:`~runtime.control.controller.CbfQpController` with
+``qp_solver="exact"`` on the same barriers (same links, rows and checks; :mod:`runtime.control.dense_qp` is
+the C solver's operation-for-operation twin). Against the default OSQP path the inputs agree to OSQP's
+tolerances (eps 1e-6), and ``feasible_inexact`` cannot occur here.
+
+Supported: :class:`~runtime.barriers.cbf2d.DirectionalProjectionCbf2D` barriers (eq. 36 trigger; the latched
+trigger of :mod:`runtime.barriers.trigger` keeps state in Python and is rejected), a linear Γ(h) = γh, at most
+4 inputs and 6 obstacles. NumPy and ctypes only.
+"""
+
+from __future__ import annotations
+
+import ctypes as C
+import time
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from runtime.barriers.abi import driver_error
+from runtime.barriers.barrier import Array, BodyRates, fast_record
+from runtime.barriers.cbf2d import DirectionalProjectionCbf2D
+from runtime.barriers.native import NativeDriver
+from runtime.control import dense_qp, params
+from runtime.control.class_k import linear_gamma
+from runtime.control.records import STATUSES, BodyState, ObstacleTerm, StepRecord
+from runtime.errors import InvalidParameterError
+from runtime.native.artifacts import library_arg
+from runtime.native.contract import current
+
+_CONTRACT = current()
+_DOUBLE = C.sizeof(C.c_double)
+#: Doubles per obstacle in step2d_args.x (codegen/csrc/step2d.c) and per step2d_row.
+OBS_SIZE = 13
+ROW_SIZE = C.sizeof(_CONTRACT.struct("step2d_row")) // _DOUBLE
+_OUT_SIZE = C.sizeof(_CONTRACT.struct("step2d_result")) // _DOUBLE
+_IDX = {f: _CONTRACT.offset("step2d_result", f) // _DOUBLE
+        for f in ("u", "u_ref", "link", "max_violation", "hard_failure", "failed", "t_barrier", "t_qp")}
+_ROW = {f: _CONTRACT.offset("step2d_row", f) // _DOUBLE for f in ("h", "alpha", "alpha0", "d_min", "active",
+                                                                   "lf", "slack", "lg")}
+_I_U, _I_UREF, _I_LINK, _I_VIOL, _I_HARD, _I_TB, _I_TQ = (
+    _IDX[f] for f in ("u", "u_ref", "link", "max_violation", "hard_failure", "t_barrier", "t_qp"))
+_R_H, _R_ALPHA, _R_ALPHA0, _R_D, _R_ACTIVE, _R_LF, _R_SLACK, _R_LG = (
+    _ROW[f] for f in ("h", "alpha", "alpha0", "d_min", "active", "lf", "slack", "lg"))
+Step2dArgs: type[C.Structure] = _CONTRACT.struct("step2d_args")
+Dp2dArgs: type[C.Structure] = _CONTRACT.struct("dp2d_args")
+
+
+class NativeCbfStep2D:
+    """:meth:`CbfQpController.step <runtime.control.controller.CbfQpController.step>` for fixed 2D barriers,
+    in one C call (module docstring).
+
+    Parameters
+    ----------
+    barriers : sequence of DirectionalProjectionCbf2D
+        One barrier per obstacle (1 … 6), in the order the obstacles are passed to :meth:`step`.
+    u_min, u_max : (m,) array_like
+        Input box (m ≤ 4), as for ``CbfQpController``.
+    weights, slack_linear, slack_quadratic, accept_tol, lg_floor, shortcut_reference
+        As for ``CbfQpController``.
+    gamma : float
+        Linear class-K gain γ > 0 [1/s] (a callable Γ is not supported in C).
+    library : Library, optional
+        The core library (default: :func:`runtime.native.library.load_library`).
+
+    Raises
+    ------
+    InvalidParameterError
+        A parameter out of range, a barrier that is not a ``DirectionalProjectionCbf2D``, or too many inputs
+        or obstacles.
+    """
+
+    def __init__(self, barriers: Sequence[DirectionalProjectionCbf2D], u_min: Sequence[float] | Array,
+                 u_max: Sequence[float] | Array, *, weights: Sequence[float] | Array | None = None,
+                 gamma: float = 1.0, slack_linear: float = 1e3, slack_quadratic: float = 1e3,
+                 accept_tol: float = 1e-5, lg_floor: float = 1e-9, shortcut_reference: bool = True,
+                 library: Any = None) -> None:
+        self.u_min, self.u_max = params.input_bounds(u_min, u_max)
+        self.m = m = self.u_min.size
+        bars = list(barriers) if isinstance(barriers, (list, tuple)) else None
+        if bars is None or not 1 <= len(bars) <= dense_qp.R_MAX or m > dense_qp.M_MAX:
+            raise InvalidParameterError(f"the one-call step takes 1 … {dense_qp.R_MAX} barriers (a list) and "
+                                        f"at most {dense_qp.M_MAX} inputs", m=m,
+                                        barriers=None if bars is None else len(bars))
+        for j, b in enumerate(bars):
+            if type(b) is not DirectionalProjectionCbf2D:
+                raise InvalidParameterError("the one-call step supports DirectionalProjectionCbf2D barriers "
+                                            "(eq. 36 trigger) only", obstacle=j, barrier=type(b).__name__)
+        self.k = k = len(bars)
+        self.W = params.weight_matrix(weights, m)
+        linear_gamma(gamma)  # the checks and message of CbfQpController
+        rho1 = params.non_negative("slack_linear", slack_linear)
+        rho2 = params.non_negative("slack_quadratic", slack_quadratic)
+        if rho1 == 0.0 and rho2 == 0.0:
+            raise InvalidParameterError("slack_linear and slack_quadratic must not both be 0",
+                                        slack_linear=0.0, slack_quadratic=0.0)
+        self._barriers = bars
+        self._couple = [1.0 if b._couple else 0.0 for b in bars]
+        lib = library_arg(library)
+        self._driver = NativeDriver(lib, "step2d", Step2dArgs)
+        self._cfn, self._cptr = self._driver.bound_call()
+        self._bars = (Dp2dArgs * k)()
+        for j, b in enumerate(bars):
+            self._bars[j] = b._args  # a copy: pointers into the barrier's shape buffers (kept alive by it)
+        self._n_head = 7 * m + 10
+        self._nx = self._n_head + OBS_SIZE * k
+        self._x: Any = (C.c_double * self._nx)()  # converts on assignment: a string is a TypeError
+        self._w = np.ascontiguousarray(self.W, dtype=float).ravel().copy()
+        self._lo, self._hi = self.u_min.copy(), self.u_max.copy()
+        # the result and the k rows in one buffer: one copy per step, the record's arrays are views of it
+        self._buf = np.zeros(_OUT_SIZE + k * ROW_SIZE)
+        self._out = self._buf[:_OUT_SIZE]
+        self._rows = self._buf[_OUT_SIZE:].reshape(k, ROW_SIZE)
+        self._has_brake = False
+        a = self._driver.args
+        a.bars = C.addressof(self._bars)
+        a.x, a.weights, a.lo, a.hi = (C.addressof(self._x), self._w.ctypes.data, self._lo.ctypes.data,
+                                      self._hi.ctypes.data)
+        a.out, a.rows = self._out.ctypes.data, self._rows.ctypes.data
+        a.gamma, a.rho1, a.rho2 = float(gamma), rho1, rho2
+        a.lg_floor = params.non_negative("lg_floor", lg_floor)
+        a.accept_tol = params.non_negative("accept_tol", accept_tol)
+        a.m, a.k, a.shortcut = m, k, 1 if shortcut_reference else 0
+        self._zero = [0.0] * m
+        #: C seconds of the last step (barriers and Lie derivatives + rows and chain), timed inside the call.
+        self.c_time = 0.0
+        self._counts: dict[str, int] = {s: 0 for s in STATUSES}
+        self._hard_failures = 0
+
+    @property
+    def stats(self) -> dict[str, int]:
+        """Steps per status, plus ``hard_failures`` (as ``CbfQpController.stats``)."""
+        return {**self._counts, "hard_failures": self._hard_failures}
+
+    def step(self, u_ref: Sequence[float] | Array, ego: BodyState, ego_drift: BodyRates,
+             ego_input: BodyRates, obstacles: Sequence[ObstacleTerm], *,
+             u_brake: Sequence[float] | Array | None = None) -> StepRecord:
+        """One control step; arguments and record as ``CbfQpController.step`` (``iterations`` is 0,
+        ``barrier_time`` is the C time of the barriers and Lie derivatives, ``qp_time`` the rest). The
+        states' positions and velocities and every ``BodyRates`` field are NumPy arrays (as
+        :mod:`sims.mobile.unicycle` builds them); u_ref and u_brake may be sequences.
+
+        Raises
+        ------
+        InvalidParameterError
+            Wrong sizes or types, or obstacles whose barriers are not the ones given at construction.
+        NonFiniteInputError
+            NaN or inf in u_ref, a state or a rate (or in u_brake when the chain reaches it).
+        QpInfeasibleError
+            The chain is exhausted and no ``u_brake`` was given.
+        """
+        t0 = time.perf_counter()
+        m = self.m
+        try:
+            self._x[:] = self._pack(u_ref, ego, ego_drift, ego_input, obstacles, u_brake)
+        except (TypeError, ValueError, AttributeError, IndexError):
+            raise self._input_error(u_ref, ego, obstacles) from None
+        st = self._cfn(self._cptr)
+        if st:
+            raise self._error(st)
+        buf = self._buf.copy()
+        out = buf[:_OUT_SIZE].tolist()
+        rows = buf[_OUT_SIZE:].reshape(self.k, ROW_SIZE)
+        status = STATUSES[int(out[_I_LINK])]
+        self._counts[status] += 1
+        if out[_I_HARD]:
+            self._hard_failures += 1
+        tb = out[_I_TB]
+        rec = {
+            "u": buf[_I_U:_I_U + m], "u_ref": buf[_I_UREF:_I_UREF + m], "status": status, "iterations": 0,
+            "h": rows[:, _R_H], "alpha": rows[:, _R_ALPHA], "alpha0": rows[:, _R_ALPHA0],
+            "d_min": rows[:, _R_D], "active": rows[:, _R_ACTIVE].astype(bool), "lf": rows[:, _R_LF],
+            "slack": rows[:, _R_SLACK],
+            "lg": rows[:, _R_LG:_R_LG + m], "max_violation": out[_I_VIOL], "barrier_time": tb,
+        }
+        self.c_time = tb + out[_I_TQ]
+        total = time.perf_counter() - t0
+        rec["qp_time"], rec["total_time"] = total - tb, total
+        return fast_record(StepRecord, rec)
+
+    def _pack(self, u_ref: Any, ego: BodyState, drift: BodyRates, inp: BodyRates,
+              obstacles: Sequence[ObstacleTerm], u_brake: Any) -> list[float]:
+        """step2d_args.x as one list (layout in codegen/csrc/step2d.c); ValueError on a wrong size (the
+        per-step path: NumPy's ``tolist`` and list concatenation only)."""
+        ur: list[float] = u_ref.tolist() if type(u_ref) is np.ndarray else list(u_ref)
+        if u_brake is None:
+            ub: list[float] = self._zero
+            has_brake = False
+        else:
+            ub = u_brake.tolist() if type(u_brake) is np.ndarray else list(u_brake)
+            has_brake = True
+        if has_brake is not self._has_brake:
+            self._driver.args.has_brake = 1 if has_brake else 0
+            self._has_brake = has_brake
+        pa, va = ego.position.tolist(), ego.velocity.tolist()
+        ip, io, iv = inp.position.tolist(), inp.orientation.tolist(), inp.velocity.tolist()
+        m = self.m
+        if (len(ur) != m or len(ub) != m or len(pa) != 2 or len(va) != 2 or len(ip) != 2 or len(io) != 1
+                or len(iv) != 2 or len(obstacles) != self.k):
+            raise ValueError("sizes")
+        flat: list[float] = (ur + ub + pa + [ego.orientation] + va + drift.position.tolist()
+                             + drift.orientation.tolist() + drift.velocity.tolist() + ip[0] + ip[1] + io[0]
+                             + iv[0] + iv[1])
+        if len(flat) != self._n_head:
+            raise ValueError("rates of A")
+        bars, couple = self._barriers, self._couple
+        j = 0
+        for o in obstacles:
+            s, rt, kw = o.state, o.rates, o.evaluate_kwargs
+            pb, vb = s.position.tolist(), s.velocity.tolist()
+            if o.barrier is not bars[j] or len(pb) != 2 or len(vb) != 2:
+                raise ValueError("obstacle")
+            flat += pb
+            flat.append(s.orientation)
+            flat += vb
+            flat += (kw.get("heading_rate_b", 0.0), kw.get("heading_rate_a", 0.0))
+            flat += rt.position.tolist() + rt.orientation.tolist() + rt.velocity.tolist()
+            flat.append(couple[j])
+            j += 1
+        if len(flat) != self._nx:
+            raise ValueError("rates of an obstacle")
+        return flat
+
+    def _input_error(self, u_ref: Any, ego: Any, obstacles: Any) -> InvalidParameterError:
+        """The typed error for inputs that do not fit the layout (slow path only)."""
+        if not isinstance(ego, BodyState):
+            return InvalidParameterError("ego must be a BodyState", ego=type(ego).__name__)
+        try:
+            n = len(obstacles)
+        except TypeError:
+            return InvalidParameterError("obstacles must be a sequence of ObstacleTerm")
+        if n != self.k:
+            return InvalidParameterError(f"the step was built for {self.k} obstacles, got {n}", obstacles=n)
+        for j, o in enumerate(obstacles):
+            if not isinstance(o, ObstacleTerm) or o.barrier is not self._barriers[j]:
+                return InvalidParameterError("obstacle j must be an ObstacleTerm with the j-th barrier given "
+                                             "at construction", obstacle=j)
+        return InvalidParameterError(f"u_ref, u_brake (length m = {self.m}), the 2D states (p, θ, v) and "
+                                     "the rates (NumPy 5-vectors, input matrix 5 x m) must be real numbers "
+                                     "of these sizes", u_ref=u_ref)
+
+    def _error(self, status: int) -> Exception:
+        """The typed error of a nonzero status, with the obstacle and the rows it concerns."""
+        failed = int(self._out[_IDX["failed"]])
+        ctx: dict[str, Any] = {"obstacle": failed} if failed >= 0 else {}
+        if status == _CONTRACT.status["STEP2D_INFEASIBLE"]:
+            ctx.update(h=self._rows[:, _ROW["h"]].tolist(), lf=self._rows[:, _ROW["lf"]].tolist(),
+                       u_ref=self._x[:self.m])
+        return driver_error("step2d", status, ctx)
+

@@ -1,0 +1,264 @@
+"""The one-call C control step (``codegen/csrc/step2d.c``, ``runtime.control.native_step``) against the Python
+path, over the shipped Simulation 1 scenes, plus its exact QP and its typed errors.
+
+Parity is asserted to 1e-9 against the Python path with the exact dense QP (``qp_solver="exact"``: the same
+links, rows and checks as the OSQP path, with the exact minimiser instead of ADMM's iterate). Against the
+shipped OSQP path the statuses are compared and |Δu| is bounded by OSQP's tolerances (eps 1e-6, rows
+normalised); ``feasible_inexact`` steps of OSQP have no exact counterpart and are counted apart.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from typing import Any
+
+import numpy as np
+import pytest
+from qp_reference import kkt_qp, relaxed_qp
+
+from runtime.barriers.barrier import Alpha0Schedule
+from runtime.barriers.cbf2d import DirectionalProjectionCbf2D
+from runtime.barriers.trigger import LatchedBarrier
+from runtime.control import BodyState, CbfQpController, ObstacleTerm
+from runtime.control.dense_qp import DenseQp
+from runtime.control.native_step import NativeCbfStep2D
+from runtime.errors import InvalidParameterError, NonFiniteInputError, QpInfeasibleError
+from runtime.geometry.polygon2d import rectangle
+from sims.mobile.scenario import DEFAULT_SCENARIO, PAPER_SCENARIO, load_scenario
+from sims.mobile.simulate import default_barrier, make_controller, simulate
+from sims.mobile.unicycle import barrier_rates, body_state
+
+SCENES = [PAPER_SCENARIO, PAPER_SCENARIO.with_name("headon.json")]
+PARITY = 1e-9
+#: |Δu| allowed against OSQP (eps_abs = eps_rel = 1e-6 on normalised rows; the relaxed QP's slack cost
+#: scales the dual residual by ρ ~ 1e3).
+OSQP_DU = {"optimal": 1e-4, "relaxed": 1e-3, "reference_feasible": 0.0, "brake": 0.0}
+FIELDS = ("u", "h", "alpha", "alpha0", "d_min", "lf", "lg", "slack")
+
+
+class Shadow:
+    """A controller for :func:`simulate`: the Python path drives the run; the C step is called on the same
+    inputs at every step and both records are kept."""
+
+    def __init__(self, sc: Any, solver: str) -> None:
+        self.sc, self.solver = sc, solver
+        self.pairs: list[tuple[Any, Any]] = []
+
+    def __call__(self, barriers: list[Any]) -> Shadow:
+        self.ref = make_controller(self.sc, barriers, self.solver)
+        self.native = make_controller(self.sc, barriers, "native")
+        return self
+
+    @property
+    def stats(self) -> dict[str, int]:
+        return self.ref.stats  # type: ignore[no-any-return]
+
+    def step(self, *args: Any, **kwargs: Any) -> Any:
+        ref = self.ref.step(*args, **kwargs)
+        self.pairs.append((ref, self.native.step(*args, **kwargs)))
+        return ref
+
+
+def _diff(a: Any, b: Any, name: str) -> float:
+    x, y = np.asarray(getattr(a, name), float), np.asarray(getattr(b, name), float)
+    both_inf = np.isinf(x) & np.isinf(y) & (np.sign(x) == np.sign(y))  # below the speed floor
+    return float(np.max(np.abs(np.where(both_inf, 0.0, x - y)), initial=0.0))
+
+
+@pytest.fixture(scope="module", params=SCENES, ids=lambda p: p.stem)
+def exact_run(request: Any) -> tuple[Shadow, Any]:
+    sc = load_scenario(request.param)
+    sh = Shadow(sc, "exact")
+    return sh, simulate(sc, controller=sh)
+
+
+@pytest.fixture(scope="module", params=SCENES, ids=lambda p: p.stem)
+def osqp_run(request: Any) -> Shadow:
+    sc = load_scenario(request.param)
+    sh = Shadow(sc, "osqp")
+    simulate(sc, controller=sh)
+    return sh
+
+
+def test_c_step_equals_exact_python_path_on_shipped_scenes(exact_run: tuple[Shadow, Any]) -> None:
+    sh, res = exact_run
+    assert len(sh.pairs) == len(res.status) > 0
+    statuses = Counter(r.status for r, _ in sh.pairs)
+    assert statuses["optimal"] > 100, statuses  # the rows do constrain u in these scenes
+    worst = {f: 0.0 for f in FIELDS}
+    for i, (ref, nat) in enumerate(sh.pairs):
+        assert nat.status == ref.status, (i, ref.status, nat.status)
+        assert np.array_equal(nat.active, ref.active), i
+        for f in FIELDS:
+            worst[f] = max(worst[f], _diff(ref, nat, f))
+        assert math.isclose(nat.max_violation, ref.max_violation, rel_tol=0.0, abs_tol=PARITY), i
+    assert all(v <= PARITY for v in worst.values()), worst
+
+
+def test_c_step_against_shipped_osqp_path(osqp_run: Shadow) -> None:
+    pairs = osqp_run.pairs
+    inexact = [i for i, (r, _) in enumerate(pairs) if r.status == "feasible_inexact"]
+    worst: dict[str, float] = {}
+    for i, (ref, nat) in enumerate(pairs):
+        if i in inexact:
+            continue  # no exact counterpart: counted, not compared
+        assert nat.status == ref.status, (i, ref.status, nat.status)
+        du = _diff(ref, nat, "u")
+        worst[ref.status] = max(worst.get(ref.status, 0.0), du)
+        assert du <= OSQP_DU[ref.status], (i, ref.status, du)
+        for f in ("h", "lf", "lg"):  # the barriers and rows are the same computation
+            assert _diff(ref, nat, f) <= PARITY, (i, f)
+    assert len(inexact) <= len(pairs) // 100, len(inexact)
+
+
+def test_closed_loop_on_c_path_equals_exact_python_path() -> None:
+    sc = load_scenario(PAPER_SCENARIO, duration=12.0)
+    runs = {s: simulate(_with_solver(sc, s)) for s in ("exact", "native")}
+    assert runs["native"].status == runs["exact"].status
+    assert np.max(np.abs(runs["native"].u - runs["exact"].u)) <= PARITY
+    assert np.max(np.abs(runs["native"].state - runs["exact"].state)) <= PARITY
+    assert runs["native"].controller_stats == runs["exact"].controller_stats
+
+
+def _with_solver(sc: Any, solver: str) -> Any:
+    import dataclasses
+
+    return dataclasses.replace(sc, qp=dataclasses.replace(sc.qp, solver=solver))
+
+
+# --- the exact QP against an independent solver ---------------------------------------------------------
+
+def test_dense_qp_equals_independent_kkt_solver(rng: np.random.Generator) -> None:
+    found = {"hard": 0, "infeasible": 0, "relaxed": 0}
+    for _ in range(300):
+        m, r = int(rng.integers(1, 4)), int(rng.integers(0, 4))
+        a = rng.normal(size=(m, m))
+        W = a @ a.T + 0.1 * np.eye(m)
+        ur, lo = rng.normal(size=m), -rng.uniform(0.2, 2.0, size=m)
+        hi = rng.uniform(0.2, 2.0, size=m)
+        G = rng.normal(size=(r, m))
+        G /= np.linalg.norm(G, axis=1, keepdims=True)
+        b = rng.normal(scale=1.5, size=r)
+        args = (W.tolist(), ur.tolist(), G.tolist(), b.tolist(), lo.tolist(), hi.tolist(), 1e2, 10.0)
+        u = DenseQp(*args).solve()
+        eye = np.eye(m)
+        want = kkt_qp(2.0 * W, -2.0 * W @ ur, np.vstack([G, eye, -eye]), np.concatenate([b, lo, -hi]))
+        if want is None:
+            assert u is None
+            found["infeasible"] += 1
+        else:
+            assert u is not None and np.max(np.abs(np.array(u) - want)) <= 1e-7
+            found["hard"] += 1
+        if r:
+            ur_relaxed = DenseQp(*args, relaxed=True).solve()
+            want_u, _ = relaxed_qp(ur, W, G, b, lo, hi, 1e2, 10.0)
+            assert ur_relaxed is not None and np.max(np.abs(np.array(ur_relaxed) - want_u)) <= 1e-7
+            found["relaxed"] += 1
+    assert min(found.values()) > 20, found
+
+
+# --- a constructed step that reaches the last links -------------------------------------------------------
+
+def _headon(lib: Any, speed: float = 1.0) -> tuple[Any, ...]:
+    """The robot and an obstacle exactly head-on (concentric projections: L_g h = 0, h < 0)."""
+    bar = DirectionalProjectionCbf2D(rectangle(3.0, 2.0), rectangle(3.0, 2.0), Alpha0Schedule(0.3, 0.05),
+                                     0.05, library=lib)
+    s = np.array([0.0, 0.0, math.pi / 4, speed])
+    pos_b, th_b = np.array([4.0, 4.0]), -3 * math.pi / 4
+    vel_b = 0.3 * np.array([math.cos(th_b), math.sin(th_b)])
+    from runtime.barriers.barrier import BodyRates
+
+    rates = BodyRates(position=vel_b, orientation=np.zeros(1), velocity=np.zeros(2))
+    term = ObstacleTerm(bar, BodyState(pos_b, th_b, vel_b), rates, {"heading_rate_a": 0.0})
+    drift, inp = barrier_rates(s)
+    return bar, s, term, drift, inp
+
+
+def _pair(lib: Any, bars: list[Any]) -> tuple[CbfQpController, NativeCbfStep2D]:
+    kw: dict[str, Any] = {"weights": [1.0, 10.0], "gamma": 0.3}
+    return (CbfQpController([-1.0, -2.0], [1.0, 2.0], max_constraints=len(bars), qp_solver="exact", **kw),
+            NativeCbfStep2D(bars, [-1.0, -2.0], [1.0, 2.0], library=lib, **kw))
+
+
+def test_brake_and_infeasible_links_match(lib: Any) -> None:
+    bar, s, term, drift, inp = _headon(lib)
+    py, c = _pair(lib, [bar])
+    ur = np.array([0.0, 0.5])
+    a = py.step(ur, body_state(s), drift, inp, [term], u_brake=np.array([0.0, -3.0]))
+    b = c.step(ur, body_state(s), drift, inp, [term], u_brake=np.array([0.0, -3.0]))
+    assert a.status == b.status == "brake"
+    assert np.array_equal(a.u, b.u) and a.u[1] == -2.0  # clipped to the box
+    assert math.isclose(a.max_violation, b.max_violation, abs_tol=PARITY)
+    with pytest.raises(QpInfeasibleError):
+        py.step(ur, body_state(s), drift, inp, [term])
+    with pytest.raises(QpInfeasibleError):
+        c.step(ur, body_state(s), drift, inp, [term])
+    with pytest.raises(NonFiniteInputError):
+        c.step(ur, body_state(s), drift, inp, [term], u_brake=np.array([np.nan, 0.0]))
+    assert c.stats["brake"] == 1 and c.stats["hard_failures"] >= 1
+
+
+# --- typed errors ------------------------------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def paper_step(lib: Any) -> tuple[Any, ...]:
+    sc = load_scenario(PAPER_SCENARIO)
+    bars = [default_barrier(sc, j) for j in range(len(sc.obstacles))]
+    ctrl = make_controller(sc, bars, "native")
+    s = np.array([2.0, 2.0, 0.8, 1.0])
+    samples = [o.motion.at(5.0) for o in sc.obstacles]
+    terms = [ObstacleTerm(bars[j], BodyState(o.position, o.heading, o.velocity), o.rates(),
+                          {"heading_rate_a": 0.1, "heading_rate_b": o.heading_rate})
+             for j, o in enumerate(samples)]
+    drift, inp = barrier_rates(s)
+    return ctrl, bars, s, terms, drift, inp
+
+
+def test_bad_inputs_raise_typed_errors(paper_step: tuple[Any, ...]) -> None:
+    ctrl, bars, s, terms, drift, inp = paper_step
+    ur, ego = np.array([0.1, 0.2]), body_state(s)
+    assert ctrl.step(ur, ego, drift, inp, terms).status in ("optimal", "reference_feasible")
+    bad_ego = BodyState(np.array([np.nan, 0.0]), 0.0, np.array([1.0, 0.0]))
+    with pytest.raises(NonFiniteInputError):
+        ctrl.step(ur, bad_ego, drift, inp, terms)
+    with pytest.raises(NonFiniteInputError):
+        ctrl.step(np.array([np.inf, 0.0]), ego, drift, inp, terms)
+    bad_drift = type(drift)(position=np.array([np.nan, 0.0]), orientation=drift.orientation,
+                            velocity=drift.velocity)
+    with pytest.raises(NonFiniteInputError):
+        ctrl.step(ur, ego, bad_drift, inp, terms)
+    with pytest.raises(InvalidParameterError):
+        ctrl.step(np.zeros(3), ego, drift, inp, terms)  # u_ref of the wrong size
+    with pytest.raises(InvalidParameterError):
+        ctrl.step(ur, ego, drift, inp, terms[:1])  # an obstacle missing
+    with pytest.raises(InvalidParameterError):
+        ctrl.step(ur, ego, drift, inp, terms[::-1])  # barriers in another order
+    with pytest.raises(InvalidParameterError):
+        ctrl.step(ur, BodyState(np.zeros(3), 0.0, np.zeros(1)), drift, inp, terms)  # (3,) + (1,) = 4 values
+    with pytest.raises(InvalidParameterError):
+        ctrl.step(ur, BodyState(np.array(["1.0", "0"]), 0.0, np.zeros(2)), drift, inp, terms)
+    wide = type(inp)(position=np.zeros((2, 3)), orientation=np.zeros((1, 3)), velocity=np.zeros((2, 3)))
+    with pytest.raises(InvalidParameterError):
+        ctrl.step(ur, ego, drift, wide, terms)
+    assert ctrl.step(ur, ego, drift, inp, terms).status in ("optimal", "reference_feasible")  # still usable
+
+
+def test_bad_setup_raises_typed_errors(paper_step: tuple[Any, ...], lib: Any) -> None:
+    _, bars, *_ = paper_step
+    box = ([-1.0, -2.0], [1.0, 2.0])
+    latched = default_barrier(load_scenario(DEFAULT_SCENARIO), 0)  # scenario.json: the latched trigger
+    assert isinstance(latched, LatchedBarrier)
+    for bad in ([latched], [], bars * 4, tuple(bars)[:0]):
+        with pytest.raises(InvalidParameterError):
+            NativeCbfStep2D(bad, *box, library=lib)
+    with pytest.raises(InvalidParameterError):
+        NativeCbfStep2D(bars, *box, gamma=lambda h: h, library=lib)  # type: ignore[arg-type]
+    with pytest.raises(InvalidParameterError):
+        NativeCbfStep2D(bars, *box, gamma=-1.0, library=lib)
+    with pytest.raises(InvalidParameterError):
+        NativeCbfStep2D(bars, np.zeros(5), np.ones(5), library=lib)
+    with pytest.raises(InvalidParameterError):
+        NativeCbfStep2D(bars, *box, slack_linear=0.0, slack_quadratic=0.0, library=lib)
+    with pytest.raises(InvalidParameterError):
+        CbfQpController(*box, qp_solver="cvxpy")
