@@ -186,16 +186,17 @@ STRUCTS: tuple[Struct, ...] = (
         _d("t_barrier", "seconds in the barrier evaluations and Lie derivatives"),
         _d("t_qp", "seconds in the rows and the fallback chain"),
     ), packed_doubles=True),
-    Struct("step2d_row", "One obstacle's row of a step2d_call (the StepRecord entries of obstacle j).", (
-        _d("h", "alpha - alpha0 (eq. 36); +inf below the speed floor"),
-        _d("alpha", "alpha of eq. 42; +inf below the speed floor"),
-        _d("alpha0", "eq. 37 or the constant"),
-        _d("alpha0_dot", "[1/s]"),
-        _d("d_min", "exact polygon distance [m]"),
-        _d("active", "1.0 iff the row constrains u (eq. 36 trigger and the speed floor)"),
-        _d("lf", "L_f h (eq. 40, alpha0_dot included) [1/s], 0 when inactive"),
-        _d("slack", "relaxation the applied u needs [1/s] (relaxed link only, else 0)"),
-        _d("lg", "L_g h (first m entries) [1/s per input unit], 0 when inactive", 4),
+    Struct("step2d_rows", "The obstacles' rows of a step2d_call, one array per StepRecord entry (first k "
+           "entries; lg: (k, m) row-major in the first k*m).", (
+        _d("h", "alpha - alpha0 (eq. 36); +inf below the speed floor", 6),
+        _d("alpha", "alpha of eq. 42; +inf below the speed floor", 6),
+        _d("alpha0", "eq. 37 or the constant", 6),
+        _d("alpha0_dot", "[1/s]", 6),
+        _d("d_min", "exact polygon distance [m]", 6),
+        _d("active", "1.0 iff the row constrains u (eq. 36 trigger and the speed floor)", 6),
+        _d("lf", "L_f h (eq. 40, alpha0_dot included) [1/s], 0 when inactive", 6),
+        _d("slack", "relaxation the applied u needs [1/s] (relaxed link only, else 0)", 6),
+        _d("lg", "L_g h [1/s per input unit], 0 when inactive", 24),
     ), packed_doubles=True),
     Struct("step2d_args", "The whole CBF-QP control step of a planar body among k obstacles in one call "
            "(csrc/step2d.c: barriers, Lie derivatives, rows of eq. 41, fallback chain, exact dense QP).", (
@@ -208,7 +209,7 @@ STRUCTS: tuple[Struct, ...] = (
         _p("lo", "const double *", "input lower bounds (m)"),
         _p("hi", "const double *", "input upper bounds (m)"),
         _p("out", "double *", "the step", target="step2d_result"),
-        _p("rows", "double *", "k row records", target="step2d_row"),
+        _p("rows", "double *", "the obstacles' rows", target="step2d_rows"),
         _d("gamma", "linear class-K gain of eq. 41 [1/s] (> 0)"),
         _d("rho1", "linear slack weight of the relaxed QP (>= 0)"),
         _d("rho2", "quadratic slack weight of the relaxed QP (>= 0)"),

@@ -187,19 +187,19 @@ typedef struct {
 } dpcbf_step2d_result;
 typedef char dpcbf_step2d_result_is_packed[sizeof(dpcbf_step2d_result) == 16 * sizeof(double) ? 1 : -1];
 
-/* One obstacle's row of a step2d_call (the StepRecord entries of obstacle j). */
+/* The obstacles' rows of a step2d_call, one array per StepRecord entry (first k entries; lg: (k, m) row-major in the first k*m). */
 typedef struct {
-    double h; /* alpha - alpha0 (eq. 36); +inf below the speed floor */
-    double alpha; /* alpha of eq. 42; +inf below the speed floor */
-    double alpha0; /* eq. 37 or the constant */
-    double alpha0_dot; /* [1/s] */
-    double d_min; /* exact polygon distance [m] */
-    double active; /* 1.0 iff the row constrains u (eq. 36 trigger and the speed floor) */
-    double lf; /* L_f h (eq. 40, alpha0_dot included) [1/s], 0 when inactive */
-    double slack; /* relaxation the applied u needs [1/s] (relaxed link only, else 0) */
-    double lg[4]; /* L_g h (first m entries) [1/s per input unit], 0 when inactive */
-} dpcbf_step2d_row;
-typedef char dpcbf_step2d_row_is_packed[sizeof(dpcbf_step2d_row) == 12 * sizeof(double) ? 1 : -1];
+    double h[6]; /* alpha - alpha0 (eq. 36); +inf below the speed floor */
+    double alpha[6]; /* alpha of eq. 42; +inf below the speed floor */
+    double alpha0[6]; /* eq. 37 or the constant */
+    double alpha0_dot[6]; /* [1/s] */
+    double d_min[6]; /* exact polygon distance [m] */
+    double active[6]; /* 1.0 iff the row constrains u (eq. 36 trigger and the speed floor) */
+    double lf[6]; /* L_f h (eq. 40, alpha0_dot included) [1/s], 0 when inactive */
+    double slack[6]; /* relaxation the applied u needs [1/s] (relaxed link only, else 0) */
+    double lg[24]; /* L_g h [1/s per input unit], 0 when inactive */
+} dpcbf_step2d_rows;
+typedef char dpcbf_step2d_rows_is_packed[sizeof(dpcbf_step2d_rows) == 72 * sizeof(double) ? 1 : -1];
 
 /* The whole CBF-QP control step of a planar body among k obstacles in one call (csrc/step2d.c: barriers, Lie derivatives, rows of eq. 41, fallback chain, exact dense QP). */
 typedef struct {
@@ -209,7 +209,7 @@ typedef struct {
     const double *lo; /* input lower bounds (m) */
     const double *hi; /* input upper bounds (m) */
     dpcbf_step2d_result *out; /* the step */
-    dpcbf_step2d_row *rows; /* k row records */
+    dpcbf_step2d_rows *rows; /* the obstacles' rows */
     double gamma; /* linear class-K gain of eq. 41 [1/s] (> 0) */
     double rho1; /* linear slack weight of the relaxed QP (>= 0) */
     double rho2; /* quadratic slack weight of the relaxed QP (>= 0) */
@@ -264,7 +264,7 @@ DPCBF_EXPORT int dpcbf_distance2d_result_size(void);
 DPCBF_EXPORT int dpcbf_dp2d_result_size(void);
 DPCBF_EXPORT int dpcbf_dp2d_args_size(void);
 DPCBF_EXPORT int dpcbf_step2d_result_size(void);
-DPCBF_EXPORT int dpcbf_step2d_row_size(void);
+DPCBF_EXPORT int dpcbf_step2d_rows_size(void);
 DPCBF_EXPORT int dpcbf_step2d_args_size(void);
 
 #endif /* DPCBF_CONTRACT_H */

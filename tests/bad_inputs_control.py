@@ -99,4 +99,40 @@ def control_cases() -> Cases:
     c.add("CbfQpController.step_evaluations", "2 evaluations, 1 rate", IP, "obstacle rates",
           lambda f: f.ctl.step_evaluations([0, 0], [f.cbf2d.evaluate(*OK2)] * 2, f.drift(), [f.drift()],
                                            f.inputs()))
+    c.add(cq, "qp_solver = 'cvxpy'", IP, "qp_solver", _ctl(qp_solver="cvxpy"))
+    c.add(cq, "qp_solver 'exact' with 7 rows", IP, "qp_solver", _ctl(qp_solver="exact", max_constraints=7))
+    _native_cases(c)
     return c
+
+
+def _native(f: Fixtures, bars: Any = None, **kw: Any) -> Any:
+    from runtime.control.native_step import NativeCbfStep2D
+
+    return NativeCbfStep2D([f.cbf2d] if bars is None else bars, [-2.0, -2.0], [2.0, 2.0], **kw)
+
+
+def _native_cases(c: Cases) -> None:
+    """The one-call C step (runtime.control.native_step)."""
+    nc, ns = "NativeCbfStep2D()", "NativeCbfStep2D.step"
+    c.add(nc, "a latched barrier", IP, "DirectionalProjectionCbf2D", lambda f: _native(f, [f.latch]))
+    c.add(nc, "no barriers", IP, "barriers", lambda f: _native(f, []))
+    c.add(nc, "7 barriers", IP, "barriers", lambda f: _native(f, [f.cbf2d] * 7))
+    c.add(nc, "gamma a callable", IP, "gamma", lambda f: _native(f, gamma=lambda h: h))
+    c.add(nc, "both slack weights 0", IP, "not both be 0",
+          lambda f: _native(f, slack_linear=0.0, slack_quadratic=0.0))
+    c.add(ns, "u_ref of length 3", IP, "u_ref",
+          lambda f: _native(f).step([0.0] * 3, f.ego(), f.drift(), f.inputs(), [f.obstacle()]))
+    c.add(ns, "u_ref NaN", NF, "u_ref",
+          lambda f: _native(f).step([math.nan, 0.0], f.ego(), f.drift(), f.inputs(), [f.obstacle()]))
+    c.add(ns, "ego position NaN", NF, "NaN",
+          lambda f: _native(f).step([0, 0], rt.BodyState(np.array([math.nan, 0.0]), 0.0, np.zeros(2)),
+                                    f.drift(), f.inputs(), [f.obstacle()]))
+    c.add(ns, "ego_input for m = 3 inputs", IP, "input matrix",
+          lambda f: _native(f).step([0, 0], f.ego(), f.drift(), f.inputs(3), [f.obstacle()]))
+    c.add(ns, "obstacle of another barrier", IP, "barrier given at construction",
+          lambda f: _native(f).step([0, 0], f.ego(), f.drift(), f.inputs(), [_other_obstacle(f)]))
+
+
+def _other_obstacle(f: Fixtures) -> Any:
+    other = rt.DirectionalProjectionCbf2D(f.cbf2d.shape_a, f.cbf2d.shape_b, f.schedule)
+    return rt.ObstacleTerm(other, f.obstacle().state, f.drift())

@@ -127,6 +127,41 @@ def _with_solver(sc: Any, solver: str) -> Any:
     return dataclasses.replace(sc, qp=dataclasses.replace(sc.qp, solver=solver))
 
 
+def test_c_step_equals_exact_python_path_on_random_states(lib: Any, rng: np.random.Generator) -> None:
+    """Random poses, velocities, rates, weights, γ and 1–3 obstacles (with and without the heading-rate
+    coupling): every link but the brake is reached, and C equals the exact Python path."""
+    from runtime.barriers.barrier import BodyRates
+
+    seen: Counter[str] = Counter()
+    for _ in range(12):
+        k, couple = int(rng.integers(1, 4)), bool(rng.integers(0, 2))
+        bars = [DirectionalProjectionCbf2D(rectangle(3.0, 2.0), rectangle(*rng.uniform(0.5, 4.0, size=2)),
+                                           Alpha0Schedule(0.3, 0.05), 0.05, couple_heading_rate=couple,
+                                           library=lib) for _ in range(k)]
+        kw: dict[str, Any] = {"weights": [1.0, float(rng.uniform(0.5, 20.0))],
+                              "gamma": float(rng.uniform(0.1, 3.0))}
+        py = CbfQpController([-1.0, -2.0], [1.0, 2.0], max_constraints=k, qp_solver="exact", **kw)
+        c = NativeCbfStep2D(bars, [-1.0, -2.0], [1.0, 2.0], library=lib, **kw)
+        for _ in range(60):
+            s = np.array([*rng.normal(size=2), rng.uniform(-math.pi, math.pi), rng.uniform(-1.0, 2.0)])
+            terms = []
+            for b in bars:
+                v = rng.normal(size=2)
+                rates = BodyRates(v, rng.normal(scale=0.1, size=1), rng.normal(scale=0.2, size=2))
+                terms.append(ObstacleTerm(b, BodyState(rng.normal(scale=5.0, size=2), rng.uniform(-3, 3), v),
+                                          rates, {"heading_rate_a": float(rng.normal(scale=0.5)),
+                                                  "heading_rate_b": float(rates.orientation[0])}))
+            drift, inp = barrier_rates(s)
+            ur = rng.normal(scale=1.5, size=2)
+            a = py.step(ur, body_state(s), drift, inp, terms, u_brake=np.zeros(2))
+            b_ = c.step(ur, body_state(s), drift, inp, terms, u_brake=np.zeros(2))
+            assert a.status == b_.status
+            for f in FIELDS:
+                assert _diff(a, b_, f) <= PARITY, f
+            seen[a.status] += 1
+    assert min(seen[s] for s in ("reference_feasible", "optimal", "relaxed")) > 30, seen
+
+
 # --- the exact QP against an independent solver ---------------------------------------------------------
 
 def test_dense_qp_equals_independent_kkt_solver(rng: np.random.Generator) -> None:

@@ -49,6 +49,16 @@ static double dot_col(const double *a, const double *in, int m, int c) {
     return s;
 }
 
+/* step2d_rows holds K_MAX obstacles of up to DQP_M_MAX inputs (codegen/contract.py) */
+typedef char step2d_rows_fit[sizeof(((DP_SYM(step2d_rows) *)0)->h) == K_MAX * sizeof(double) &&
+                             sizeof(((DP_SYM(step2d_rows) *)0)->lg) == K_MAX * DQP_M_MAX * sizeof(double)
+                             ? 1 : -1];
+
+/* One obstacle's row while the step is computed (scattered into step2d_rows at the end). */
+typedef struct {
+    double h, alpha, alpha0, alpha0_dot, d_min, active, lf, slack, lg[DQP_M_MAX];
+} Row;
+
 typedef struct {
     int r, n_dead, n_far;
     int rows[K_MAX];           /* obstacle index of each sent row */
@@ -58,7 +68,7 @@ typedef struct {
 } Problem;
 
 /* One obstacle's barrier into its row record, with L_f h and L_g h when active. */
-static int barrier_row(const DP_SYM(step2d_args) *a, int j, const double *x, DP_SYM(step2d_row) *row) {
+static int barrier_row(const DP_SYM(step2d_args) *a, int j, const double *x, Row *row) {
     int m = a->m;
     const double *ego = x + 2 * m, *drift_a = ego + 5, *in = drift_a + 5;
     const double *ob = in + 5 * m + STEP2D_OBS * j, *drift_b = ob + 7;
@@ -99,11 +109,11 @@ static int barrier_row(const DP_SYM(step2d_args) *a, int j, const double *x, DP_
 }
 
 /* The rows of eq. 41 normalised by |L_g h| (runtime/control/problem.py build_problem). */
-static int build(const DP_SYM(step2d_args) *a, const DP_SYM(step2d_row) *rows, Problem *p) {
+static int build(const DP_SYM(step2d_args) *a, const Row *rows, Problem *p) {
     int m = a->m;
     p->r = p->n_dead = p->n_far = 0;
     for (int j = 0; j < a->k; ++j) {
-        const DP_SYM(step2d_row) *row = rows + j;
+        const Row *row = rows + j;
         if (row->active == 0.0) continue;
         const double *g = row->lg;
         double rhs = -(a->gamma * row->h) - row->lf; /* L_g h u >= rhs */
@@ -154,7 +164,7 @@ static double violation(const Problem *p, int m, const double *u, const double *
     return d > worst ? d : worst;
 }
 
-static double max_violation(const Problem *p, const DP_SYM(step2d_row) *rows, int m, const double *u) {
+static double max_violation(const Problem *p, const Row *rows, int m, const double *u) {
     double worst = 0.0;
     for (int i = 0; i < p->r; ++i) {
         double d = (p->b[i] - dot(p->g + i * m, u, m)) * p->norms[i];
@@ -167,17 +177,17 @@ static double max_violation(const Problem *p, const DP_SYM(step2d_row) *rows, in
     return worst;
 }
 
-static void set_slack(const Problem *p, DP_SYM(step2d_row) *rows, int m, const double *u) {
+static void set_slack(const Problem *p, Row *rows, int m, const double *u) {
     for (int i = 0; i < p->r; ++i)
         rows[p->rows[i]].slack = fmax(0.0, p->b[i] - dot(p->g + i * m, u, m)) * p->norms[i];
     for (int f = 0; f < p->n_far; ++f) {
-        DP_SYM(step2d_row) *row = rows + p->far_j[f];
+        Row *row = rows + p->far_j[f];
         row->slack = fmax(0.0, p->far_rhs[f] - dot(row->lg, u, m));
     }
 }
 
 /* Links 1-4 of runtime/control/chain.py with the exact QP; the link index, or a negative status. */
-static int chain(const DP_SYM(step2d_args) *a, const Problem *p, DP_SYM(step2d_row) *rows, double *u,
+static int chain(const DP_SYM(step2d_args) *a, const Problem *p, Row *rows, double *u,
                  DP_SYM(step2d_result) *out) {
     int m = a->m, solves = 0;
     const double *ur = a->x, *ub = a->x + m;
@@ -218,6 +228,22 @@ static int chain(const DP_SYM(step2d_args) *a, const Problem *p, DP_SYM(step2d_r
     return LINK_BRAKE;
 }
 
+/* The rows into the result struct, one array per field (the record's arrays are slices of it). */
+static void scatter(const Row *rows, int k, int m, DP_SYM(step2d_rows) *out) {
+    for (int j = 0; j < k; ++j) {
+        const Row *r = rows + j;
+        out->h[j] = r->h;
+        out->alpha[j] = r->alpha;
+        out->alpha0[j] = r->alpha0;
+        out->alpha0_dot[j] = r->alpha0_dot;
+        out->d_min[j] = r->d_min;
+        out->active[j] = r->active;
+        out->lf[j] = r->lf;
+        out->slack[j] = r->slack;
+        for (int c = 0; c < m; ++c) out->lg[j * m + c] = r->lg[c];
+    }
+}
+
 int DP_SYM(step2d_call)(const DP_SYM(step2d_args) *a) {
     DP_SYM(step2d_result) *out = a->out;
     int m = a->m, k = a->k;
@@ -232,8 +258,9 @@ int DP_SYM(step2d_call)(const DP_SYM(step2d_args) *a) {
             return DPCBF_STEP2D_NONFINITE;
         }
     double t0 = now();
+    Row rows[K_MAX];
     for (int j = 0; j < k; ++j) {
-        int st = barrier_row(a, j, x, a->rows + j);
+        int st = barrier_row(a, j, x, rows + j);
         if (st) {
             out->failed = (double)j;
             return st;
@@ -241,11 +268,12 @@ int DP_SYM(step2d_call)(const DP_SYM(step2d_args) *a) {
     }
     double t1 = now();
     Problem p;
-    int st = build(a, a->rows, &p);
+    int st = build(a, rows, &p);
     if (st) return st;
     out->n_rows = (double)p.r;
     double u[DQP_M_MAX];
-    int link = chain(a, &p, a->rows, u, out);
+    int link = chain(a, &p, rows, u, out);
+    scatter(rows, k, m, a->rows);
     if (link < 0) return link;
     for (int c = 0; c < m; ++c) {
         out->u[c] = u[c];

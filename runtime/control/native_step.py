@@ -35,18 +35,16 @@ from runtime.native.contract import current
 
 _CONTRACT = current()
 _DOUBLE = C.sizeof(C.c_double)
-#: Doubles per obstacle in step2d_args.x (codegen/csrc/step2d.c) and per step2d_row.
+#: Doubles per obstacle in step2d_args.x (codegen/csrc/step2d.c).
 OBS_SIZE = 13
-ROW_SIZE = C.sizeof(_CONTRACT.struct("step2d_row")) // _DOUBLE
+_ROWS_SIZE = C.sizeof(_CONTRACT.struct("step2d_rows")) // _DOUBLE
 _OUT_SIZE = C.sizeof(_CONTRACT.struct("step2d_result")) // _DOUBLE
 _IDX = {f: _CONTRACT.offset("step2d_result", f) // _DOUBLE
         for f in ("u", "u_ref", "link", "max_violation", "hard_failure", "failed", "t_barrier", "t_qp")}
-_ROW = {f: _CONTRACT.offset("step2d_row", f) // _DOUBLE for f in ("h", "alpha", "alpha0", "d_min", "active",
-                                                                   "lf", "slack", "lg")}
+_ROW = {f: _CONTRACT.offset("step2d_rows", f) // _DOUBLE for f in ("h", "alpha", "alpha0", "d_min", "active",
+                                                                    "lf", "slack", "lg")}
 _I_U, _I_UREF, _I_LINK, _I_VIOL, _I_HARD, _I_TB, _I_TQ = (
     _IDX[f] for f in ("u", "u_ref", "link", "max_violation", "hard_failure", "t_barrier", "t_qp"))
-_R_H, _R_ALPHA, _R_ALPHA0, _R_D, _R_ACTIVE, _R_LF, _R_SLACK, _R_LG = (
-    _ROW[f] for f in ("h", "alpha", "alpha0", "d_min", "active", "lf", "slack", "lg"))
 Step2dArgs: type[C.Structure] = _CONTRACT.struct("step2d_args")
 Dp2dArgs: type[C.Structure] = _CONTRACT.struct("dp2d_args")
 
@@ -112,10 +110,14 @@ class NativeCbfStep2D:
         self._x: Any = (C.c_double * self._nx)()  # converts on assignment: a string is a TypeError
         self._w = np.ascontiguousarray(self.W, dtype=float).ravel().copy()
         self._lo, self._hi = self.u_min.copy(), self.u_max.copy()
-        # the result and the k rows in one buffer: one copy per step, the record's arrays are views of it
-        self._buf = np.zeros(_OUT_SIZE + k * ROW_SIZE)
+        # the result and the rows in one buffer: one copy per step, the record's arrays are slices of it
+        self._buf = np.zeros(_OUT_SIZE + _ROWS_SIZE)
         self._out = self._buf[:_OUT_SIZE]
-        self._rows = self._buf[_OUT_SIZE:].reshape(k, ROW_SIZE)
+        self._rows = self._buf[_OUT_SIZE:]
+        o = _OUT_SIZE
+        self._slices = tuple(slice(o + _ROW[f], o + _ROW[f] + k)
+                             for f in ("h", "alpha", "alpha0", "d_min", "active", "lf", "slack"))
+        self._lg = slice(o + _ROW["lg"], o + _ROW["lg"] + k * m)
         self._has_brake = False
         a = self._driver.args
         a.bars = C.addressof(self._bars)
@@ -165,7 +167,7 @@ class NativeCbfStep2D:
             raise self._error(st)
         buf = self._buf.copy()
         out = buf[:_OUT_SIZE].tolist()
-        rows = buf[_OUT_SIZE:].reshape(self.k, ROW_SIZE)
+        sh, sa, sa0, sd, sact, slf, ssl = self._slices
         status = STATUSES[int(out[_I_LINK])]
         self._counts[status] += 1
         if out[_I_HARD]:
@@ -173,10 +175,9 @@ class NativeCbfStep2D:
         tb = out[_I_TB]
         rec = {
             "u": buf[_I_U:_I_U + m], "u_ref": buf[_I_UREF:_I_UREF + m], "status": status, "iterations": 0,
-            "h": rows[:, _R_H], "alpha": rows[:, _R_ALPHA], "alpha0": rows[:, _R_ALPHA0],
-            "d_min": rows[:, _R_D], "active": rows[:, _R_ACTIVE].astype(bool), "lf": rows[:, _R_LF],
-            "slack": rows[:, _R_SLACK],
-            "lg": rows[:, _R_LG:_R_LG + m], "max_violation": out[_I_VIOL], "barrier_time": tb,
+            "h": buf[sh], "alpha": buf[sa], "alpha0": buf[sa0], "d_min": buf[sd],
+            "active": buf[sact].astype(bool), "lf": buf[slf], "slack": buf[ssl],
+            "lg": buf[self._lg].reshape(self.k, m), "max_violation": out[_I_VIOL], "barrier_time": tb,
         }
         self.c_time = tb + out[_I_TQ]
         total = time.perf_counter() - t0
@@ -249,7 +250,7 @@ class NativeCbfStep2D:
         failed = int(self._out[_IDX["failed"]])
         ctx: dict[str, Any] = {"obstacle": failed} if failed >= 0 else {}
         if status == _CONTRACT.status["STEP2D_INFEASIBLE"]:
-            ctx.update(h=self._rows[:, _ROW["h"]].tolist(), lf=self._rows[:, _ROW["lf"]].tolist(),
+            ctx.update(h=self._buf[self._slices[0]].tolist(), lf=self._buf[self._slices[5]].tolist(),
                        u_ref=self._x[:self.m])
         return driver_error("step2d", status, ctx)
 
