@@ -128,3 +128,7 @@ def test_quick_run_hooks_report_or_record(quick_run):
         assert "error" in blk or "skipped" in blk or "evaluate" in blk or "timing_us" in blk, key
     assert "evaluate" in res["cbf2d"], res["cbf2d"].get("error")
     assert "timing_us" in res["controller"], res["controller"].get("error")
+    nat = res["native_step"]
+    assert "c" in nat, nat.get("error")
+    assert nat["parity"]["max_abs_du_c_vs_python_exact"] <= 1e-9 and nat["parity"]["same_statuses"]
+    assert {t["name"] for t in nat["targets"]} >= {"one-call C path, p99 / median"}

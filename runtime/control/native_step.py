@@ -204,9 +204,9 @@ class NativeCbfStep2D:
         if (len(ur) != m or len(ub) != m or len(pa) != 2 or len(va) != 2 or len(ip) != 2 or len(io) != 1
                 or len(iv) != 2 or len(obstacles) != self.k):
             raise ValueError("sizes")
-        flat: list[float] = (ur + ub + pa + [ego.orientation] + va + drift.position.tolist()
-                             + drift.orientation.tolist() + drift.velocity.tolist() + ip[0] + ip[1] + io[0]
-                             + iv[0] + iv[1])
+        flat: list[float] = [*ur, *ub, *pa, ego.orientation, *va, *drift.position.tolist(),
+                             *drift.orientation.tolist(), *drift.velocity.tolist(), *ip[0], *ip[1], *io[0],
+                             *iv[0], *iv[1]]
         if len(flat) != self._n_head:
             raise ValueError("rates of A")
         bars, couple = self._barriers, self._couple
@@ -216,12 +216,8 @@ class NativeCbfStep2D:
             pb, vb = s.position.tolist(), s.velocity.tolist()
             if o.barrier is not bars[j] or len(pb) != 2 or len(vb) != 2:
                 raise ValueError("obstacle")
-            flat += pb
-            flat.append(s.orientation)
-            flat += vb
-            flat += (kw.get("heading_rate_b", 0.0), kw.get("heading_rate_a", 0.0))
-            flat += rt.position.tolist() + rt.orientation.tolist() + rt.velocity.tolist()
-            flat.append(couple[j])
+            flat += [*pb, s.orientation, *vb, kw.get("heading_rate_b", 0.0), kw.get("heading_rate_a", 0.0),
+                     *rt.position.tolist(), *rt.orientation.tolist(), *rt.velocity.tolist(), couple[j]]
             j += 1
         if len(flat) != self._nx:
             raise ValueError("rates of an obstacle")
