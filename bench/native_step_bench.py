@@ -42,7 +42,9 @@ class _CTimer:
     """A controller factory for ``simulate`` that keeps the C path's in-call times."""
 
     def __init__(self, sc: Any) -> None:
-        self.sc, self.c_times = sc, []
+        self.sc = sc
+        self.c_times: list[float] = []
+        self.qp_optimal: list[float] = []  # C time of rows + chain + exact QP on steps with status optimal
 
     def __call__(self, barriers: list[Any]) -> Any:
         from sims.mobile.simulate import make_controller
@@ -57,6 +59,8 @@ class _CTimer:
     def step(self, *args: Any, **kwargs: Any) -> Any:
         rec = self.ctrl.step(*args, **kwargs)
         self.c_times.append(self.ctrl.c_time)
+        if rec.status == "optimal":
+            self.qp_optimal.append(self.ctrl.c_time - rec.barrier_time)
         return rec
 
 
@@ -71,6 +75,7 @@ def bench_native_step(duration: float = 60.0, rounds: int = 2) -> dict[str, Any]
     stats: dict[str, dict[str, int]] = {}
     walls: dict[str, list[float]] = {p: [] for p in PATHS}
     c_in: list[float] = []
+    c_qp: list[float] = []
     last: dict[str, Any] = {}
     load_before = os.getloadavg()[0]
     for _ in range(rounds):
@@ -84,12 +89,15 @@ def bench_native_step(duration: float = 60.0, rounds: int = 2) -> dict[str, Any]
             last[path] = res
             if timer is not None:
                 c_in += timer.c_times
+                c_qp += timer.qp_optimal
     out: dict[str, Any] = {"duration_s": duration, "rounds": rounds, "steps_per_run": base.steps,
                            "loadavg_before": round(load_before, 2),
                            "loadavg_after": round(os.getloadavg()[0], 2)}
     for path in PATHS:
         out[path] = {**_summary(times[path]), "statuses": stats[path], "wall_time_s": min(walls[path])}
     out["c"]["inside_c_call"] = _summary(c_in)
+    if c_qp:
+        out["c"]["inside_c_qp_optimal_steps"] = _summary(c_qp)
     c, ex = last["c"], last["python_exact"]
     out["parity"] = {"max_abs_du_c_vs_python_exact": float(np.max(np.abs(c.u - ex.u))),
                      "same_statuses": c.status == ex.status,
@@ -123,6 +131,10 @@ def render_native_step(res: dict[str, Any]) -> list[str]:
     ins = res["c"]["inside_c_call"]
     rows.append(f"| inside the C call (timed in C) | {ins['median_us']:.3g} | {ins['p99_us']:.3g} | "
                 f"{ins['max_us']:.4g} | {ins['p99_over_median']:.2f} | – | – |")
+    qp = res["c"].get("inside_c_qp_optimal_steps")
+    if qp:
+        rows.append(f"| inside the C call: rows, chain and exact QP, optimal steps | {qp['median_us']:.3g} | "
+                    f"{qp['p99_us']:.3g} | {qp['max_us']:.4g} | {qp['p99_over_median']:.2f} | – | – |")
     par, rat = res["parity"], res["ratios"]
     return [f"## Controller step: Python path vs one-call C path (paper.json, {res['duration_s']:g} s, "
             f"{res['rounds']} alternating runs each, {res['steps_per_run']} steps per run)", "",

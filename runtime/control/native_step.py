@@ -66,6 +66,11 @@ class NativeCbfStep2D:
     library : Library, optional
         The core library (default: :func:`runtime.native.library.load_library`).
 
+    Notes
+    -----
+    The C call reads only the barriers' shape buffers (never written after construction); the object's own
+    buffers are reused every step, so one object serves one control loop (as ``CbfQpController`` does).
+
     Raises
     ------
     InvalidParameterError
