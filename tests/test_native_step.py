@@ -63,7 +63,9 @@ class Shadow:
 def _diff(a: Any, b: Any, name: str) -> float:
     x, y = np.asarray(getattr(a, name), float), np.asarray(getattr(b, name), float)
     both_inf = np.isinf(x) & np.isinf(y) & (np.sign(x) == np.sign(y))  # below the speed floor
-    return float(np.max(np.abs(np.where(both_inf, 0.0, x - y)), initial=0.0))
+    with np.errstate(invalid="ignore"):  # inf - inf where both_inf; a NaN elsewhere fails the caller's <=
+        d = np.where(both_inf, 0.0, x - y)
+    return float(np.max(np.abs(d), initial=0.0))
 
 
 @pytest.fixture(scope="module", params=SCENES, ids=lambda p: p.stem)
@@ -160,6 +162,43 @@ def test_c_step_equals_exact_python_path_on_random_states(lib: Any, rng: np.rand
                 assert _diff(a, b_, f) <= PARITY, f
             seen[a.status] += 1
     assert min(seen[s] for s in ("reference_feasible", "optimal", "relaxed")) > 30, seen
+
+
+@pytest.mark.parametrize("m", [1, 3])
+def test_c_step_equals_exact_python_path_for_other_input_counts(lib: Any, rng: np.random.Generator,
+                                                                m: int) -> None:
+    """A body with m inputs entering every state rate (random input matrices, full SPD weights)."""
+    from runtime.barriers.barrier import BodyRates
+
+    seen: Counter[str] = Counter()
+    for trial in range(4):
+        k = int(rng.integers(1, 4))
+        bars = [DirectionalProjectionCbf2D(rectangle(3.0, 2.0), rectangle(2.0, 1.0),
+                                           Alpha0Schedule(0.3, 0.05), 0.05,
+                                           couple_heading_rate=bool(trial % 2), library=lib)
+                for _ in range(k)]
+        a = rng.normal(size=(m, m))
+        W, lo, hi = a @ a.T + 0.5 * np.eye(m), -rng.uniform(0.5, 2.0, m), rng.uniform(0.5, 2.0, m)
+        py = CbfQpController(lo, hi, weights=W, max_constraints=k, qp_solver="exact")
+        c = NativeCbfStep2D(bars, lo, hi, weights=W, library=lib)
+        for _ in range(40):
+            terms = []
+            for b in bars:
+                v = rng.normal(size=2)
+                terms.append(ObstacleTerm(b, BodyState(rng.normal(scale=4.0, size=2), rng.uniform(-3, 3), v),
+                                          BodyRates(v, 0.1 * rng.normal(size=1), 0.1 * rng.normal(size=2)),
+                                          {"heading_rate_a": float(rng.normal())}))
+            ego = BodyState(rng.normal(size=2), float(rng.uniform(-3, 3)), rng.normal(size=2))
+            drift = BodyRates(ego.velocity, rng.normal(size=1), rng.normal(size=2))
+            inp = BodyRates(0.1 * rng.normal(size=(2, m)), rng.normal(size=(1, m)), rng.normal(size=(2, m)))
+            ur = rng.normal(size=m)
+            r1 = py.step(ur, ego, drift, inp, terms, u_brake=np.zeros(m))
+            r2 = c.step(ur, ego, drift, inp, terms, u_brake=np.zeros(m))
+            assert r1.status == r2.status
+            for f in FIELDS:
+                assert _diff(r1, r2, f) <= PARITY, f
+            seen[r1.status] += 1
+    assert seen["optimal"] > 10 and seen["reference_feasible"] > 10, seen
 
 
 # --- the exact QP against an independent solver ---------------------------------------------------------
