@@ -105,6 +105,10 @@ class NativeCbfStep2D:
         self._barriers = bars
         self._couple = [1.0 if b._couple else 0.0 for b in bars]
         lib = library_arg(library)
+        for j, b in enumerate(bars):
+            if b.n_max != lib.n_max or b._args.__class__ is not Dp2dArgs:
+                raise InvalidParameterError("barrier built for another library (n_max or contract differ)",
+                                            obstacle=j, n_max=b.n_max, library_n_max=lib.n_max)
         self._driver = NativeDriver(lib, "step2d", Step2dArgs)
         self._cfn, self._cptr = self._driver.bound_call()
         self._bars = (Dp2dArgs * k)()
