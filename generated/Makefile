@@ -7,14 +7,14 @@ OUT = .
 CFLAGS = -O3 -fPIC -shared -std=c99 -Wall -Wno-unused-variable -fvisibility=hidden -DGCC_HASCLASSVISIBILITY
 LIBS = -lm
 GEN_SRC = dpcbf_contract.c dpcbf_funcs.c dpcbf_meta.c
-DRV_SRC = $(addprefix $(CSRC)/,dp2d.c dp3d.c hull2d.c min_scaling.c ms_envelope.c ms_newton.c ms_start.c shapes.c)
+DRV_SRC = $(addprefix $(CSRC)/,dense_qp.c dp2d.c dp3d.c hull2d.c min_scaling.c ms_envelope.c ms_newton.c ms_start.c shapes.c step2d.c)
 
 .PHONY: all clean
 all: $(OUT)/libdpcbf.so
 
 $(OUT)/libdpcbf.so: $(GEN_SRC) $(DRV_SRC) $(wildcard *.h) $(wildcard $(CSRC)/*.h)
 	$(CC) $(CFLAGS) -I. -I$(CSRC) $(GEN_SRC) $(DRV_SRC) -o $@ $(LIBS)
-	printf '{"stamp_version": 1, "library": "%s", "size": %s, "sha256": "%s", "manifest_hash": "14321d817481abac2fb8dd9b2fd9133797e0dc5d3248da4ce088a7e718baa036", "compiler": "%s", "cflags": []}\n' libdpcbf.so $$(wc -c < $@) $$(sha256sum $@ | cut -d' ' -f1) "$(CC)" > $@.stamp.json
+	printf '{"stamp_version": 1, "library": "%s", "size": %s, "sha256": "%s", "manifest_hash": "8c34d0c4da9fe0f04b4123e0fe636b5d8a0deeb7f669aaf9bd2e0688008aa08e", "compiler": "%s", "cflags": []}\n' libdpcbf.so $$(wc -c < $@) $$(sha256sum $@ | cut -d' ' -f1) "$(CC)" > $@.stamp.json
 
 clean:
 	rm -f $(OUT)/libdpcbf.so $(OUT)/libdpcbf.so.stamp.json
