@@ -4,9 +4,8 @@ The silhouette of a polytope seen along v_rel changes its vertex set exactly whe
 one of its faces (n·v_rel = 0 for a face normal n, in W). α* of the projected outlines is continuous there
 with the edge-length-weighted padding, but its slope changes: the gradient the QP linearises is that of
 the side v_rel is on now (:mod:`runtime.barriers.cbf3d`), and a step that crosses the switching direction
-follows the other side's slope. That is the dominant cause of the realized CBF condition falling short of
-the QP's prediction in Simulation 2 (measured: with the paper's padding 56 % of the imposed pair-steps
-within 1e-3 rad of a switching direction violate it, against 6 % over all imposed pair-steps).
+follows the other side's slope: the realized CBF condition then falls short of the QP's prediction
+(measured in Simulation 2 and the closed-loop effect of these rows: README, "Kink rows").
 
 For a piecewise-smooth barrier, the CBF condition holds along every motion if it holds for every element of
 the generalized gradient (Glotfelter, Cortés, Egerstedt, "Nonsmooth barrier functions with applications to
