@@ -29,14 +29,16 @@ def test_median_and_best_ratios_over_alternated_runs() -> None:
     after = [flatten(_run(c, 41.0, 2e4)) for c in (3.0, 2.5, 3.5)]
     r = {x.key: x for x in compare(before, after)}
     cold = r["min_scaling.by_n.4.c.cold.median_us"]
-    assert (cold.before_median, cold.after_median, cold.before_best, cold.after_best) == (12.0, 3.0, 11.0, 2.5)
+    got = (cold.before_median, cold.after_median, cold.before_best, cold.after_best)
+    assert got == (12.0, 3.0, 11.0, 2.5)
     assert cold.median_ratio == pytest.approx(0.25) and cold.best_ratio == pytest.approx(2.5 / 11)
     assert "min_scaling.by_n.4.c.cold.p99_us" not in r  # medians only
     ctrl = r["controller.timing_us.total.p50"]
     assert ctrl.ratio() == pytest.approx(41 / 37) and not ctrl.reference
     assert r["min_scaling.by_n.4.ipopt.time.median_us"].reference
     flagged = over_limit(r.values(), 1.10)
-    assert [x.key for x in flagged] == ["controller.timing_us.total.p50"]  # IPOPT 2× slower: noise, not flagged
+    # IPOPT 2× slower is noise of a reference solver, not flagged
+    assert [x.key for x in flagged] == ["controller.timing_us.total.p50"]
     text = table(r.values(), 1.10)
     assert text.startswith("**1 release figure(s) over 1.10×") and "Reference solvers" in text
 

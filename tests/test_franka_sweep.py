@@ -67,10 +67,10 @@ def test_tiny_sweep_writes_its_outputs(tmp_path: Path) -> None:
 
 
 def test_resume_runs_only_the_missing_points(tmp_path: Path) -> None:
-    """--resume keeps the successful records of DIR, runs the rest (a failed one again) and adds the wall times."""
+    """--resume keeps DIR's successful records, runs the rest (a failed one again), adds the wall times."""
     out = tmp_path / "sweep"
-    args = ["--out", str(out), "--workers", "0", "--duration", "0.05", "--trigger", "latched", "--kappa", "100",
-            "--gamma", "5", "--tau", "10"]
+    args = ["--out", str(out), "--workers", "0", "--duration", "0.05", "--trigger", "latched",
+            "--kappa", "100", "--gamma", "5", "--tau", "10"]
     assert main([*args, "--padding", "uniform"]) == 0
     kept = json.loads((out / "records.jsonl").read_text())
     failed = {"name": "weighted-latched-k100-g5-t10", "error": "boom"}
