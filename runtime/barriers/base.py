@@ -87,10 +87,8 @@ class ProjectionBarrier:
         """The evaluation record; ``grad`` (both bodies' ∂α/∂(position, orientation, velocity)) is owned by
         it and viewed, not copied. Built without ``__init__`` (:func:`runtime.barriers.barrier.fast_record`,
         inlined: three records per obstacle and step)."""
-        pa, oa, va, pb, ob, vb = self._slices  # inlined (not _body_gradients): the per-step hot path
-        ga, gb, ev = _new(BodyGradient), _new(BodyGradient), _new(CbfEvaluation)
-        ga.__dict__.update(position=grad[pa], orientation=grad[oa], velocity=grad[va])
-        gb.__dict__.update(position=grad[pb], orientation=grad[ob], velocity=grad[vb])
+        ga, gb = self._body_gradients(grad)
+        ev = _new(CbfEvaluation)
         ev.__dict__.update(h=alpha - alpha0, alpha=alpha, alpha0=alpha0, alpha0_dot=alpha0_dot, d_min=d_min,
                            active=active, grad_a=ga, grad_b=gb, timings=timings, alpha0_dot_omega_a=0.0,
                            omega_a=0.0, one_sided=())
