@@ -82,6 +82,9 @@ def test_resume_runs_only_the_missing_points(tmp_path: Path) -> None:
     rerun = recs["weighted-latched-k100-g5-t10"]
     assert "error" not in rerun and rerun["duration"] == 0.05
     assert json.loads((out / "sweep_meta.json").read_text())["wall_time_s"] > 100.0
+    assert main([*args, "--resume", "--padding", "weighted"]) == 0  # restricted: nothing to run
+    names = [json.loads(line)["name"] for line in (out / "records.jsonl").read_text().splitlines()]
+    assert names == ["weighted-latched-k100-g5-t10", "uniform-latched-k100-g5-t10"]  # the other one kept
 
 
 def test_a_failing_run_is_recorded_not_raised(tmp_path: Path) -> None:

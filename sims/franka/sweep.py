@@ -1,6 +1,7 @@
 """``python -m sims.franka.sweep --out DIR [--workers 2] [--grid split|full] [--duration S]
 [--resume]``: the paper's parameters of Simulation 2 swept (issue 9 item 5). ``--report-only`` rewrites the
-report of DIR; ``--resume`` keeps DIR's successful records and runs only the missing points.
+report of DIR; ``--resume`` keeps DIR's successful records (also those outside a restricted grid) and runs
+only the missing points.
 
 Each grid point is one run of the shipped scene (``sims/franka/scenario.json``) with an override merged
 into its data (:func:`sims.config.merge`, as a scenario file's keys override its ``extends`` base):
@@ -232,7 +233,7 @@ def main(argv: list[str] | None = None) -> int:
         p.error("the restrictions leave no grid point")
     args.out.mkdir(parents=True, exist_ok=True)
     path = args.out / "records.jsonl"
-    kept = _kept_records(path, points) if args.resume else {}
+    kept = _kept_records(path) if args.resume else {}
     path.write_text("".join(json.dumps(r) + "\n" for r in kept.values()))
     t0 = time.perf_counter()
 
@@ -249,7 +250,9 @@ def main(argv: list[str] | None = None) -> int:
                     sink=sink) if todo else []
     by_name = {**kept, **{r["name"]: r for r in new}}
     recs = [by_name[g.name] for g in points]
-    path.write_text("".join(json.dumps(r) + "\n" for r in recs))  # grid order
+    names = {g.name for g in points}
+    others = [r for r in kept.values() if r["name"] not in names]  # a restricted resume keeps the rest
+    path.write_text("".join(json.dumps(r) + "\n" for r in recs + others))  # grid order, then the others
     wall = time.perf_counter() - t0
     restricted = len(points) < len(grid(args.grid))
     label = f"{args.grid}, restricted" if restricted else args.grid
@@ -264,13 +267,12 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-def _kept_records(path: Path, points: Sequence[GridPoint]) -> dict[str, dict[str, Any]]:
-    """Records of ``path`` that belong to ``points`` and did not fail (a failed run is run again)."""
-    names = {g.name for g in points}
+def _kept_records(path: Path) -> dict[str, dict[str, Any]]:
+    """Records of ``path`` that did not fail (a failed run is run again), by name."""
     if not path.exists():
         return {}
     recs = [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
-    return {r["name"]: r for r in recs if r.get("name") in names and "error" not in r}
+    return {r["name"]: r for r in recs if "name" in r and "error" not in r}
 
 
 def _previous_wall(meta: Path) -> float:
