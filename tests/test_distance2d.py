@@ -73,7 +73,9 @@ def test_distance_is_symmetric(pair: tuple[np.ndarray, np.ndarray]) -> None:
         # Witness pairs may differ (parallel edges), but each lies on the right polygon at distance d.
         assert shapely.Polygon(a).exterior.distance(shapely.Point(ba.point_b)) < 1e-9
         assert shapely.Polygon(b).exterior.distance(shapely.Point(ba.point_a)) < 1e-9
-        np.testing.assert_allclose(np.linalg.norm(ba.point_b - ba.point_a), ab.distance, rtol=1e-9)
+        # atol: touching polygons (d = 0, not overlapping) get witnesses 1e-16 apart, where rtol alone fails
+        gap = np.linalg.norm(ba.point_b - ba.point_a)
+        np.testing.assert_allclose(gap, ab.distance, rtol=1e-9, atol=1e-12)
 
 
 @settings(max_examples=150, deadline=None)
