@@ -19,6 +19,7 @@ RECORD_KEYS = {
     "body_min_distance", "min_h_imposed", "negative_activations", "negative_h_active_steps",
     "cbf_imposed_steps", "cbf_violations", "cbf_min_realized", "relaxed_steps", "qp_failures",
     "final_tracking_error", "tracking_rms", "step_p50_us", "wall_time_s",
+    "use_cbf", "saturated_steps", "step_p99_us",  # the shared run record (sims.franka.metrics.run_record)
 }
 
 

@@ -45,6 +45,8 @@ def main(argv: list[str] | None = None) -> int:
                    help="output folder (default out/eval; quick: out/eval-quick)")
     p.add_argument("--cache", type=Path, default=None, help="cache folder (default OUT/cache)")
     p.add_argument("--no-figures", action="store_true")
+    p.add_argument("--franka-suite", type=Path, default=None,
+                   help="a finished `python -m sims.franka.suite` folder to report as the franka suite")
     a = p.parse_args(argv)
     n_seeds = a.seeds if a.seeds is not None else (QUICK["seeds"] if a.quick else 500)
     methods = _list(a.methods or (QUICK["methods"] if a.quick else ",".join(DEFAULT_METHODS)))
@@ -59,12 +61,13 @@ def main(argv: list[str] | None = None) -> int:
     from runtime.errors import InvalidParameterError
     from sims.eval.cache import Cache, code_hash
     from sims.eval.methods import runs as make_runs
-    from sims.eval.report import build_report, markdown
+    from sims.eval.report import build_report, franka_suite, markdown
     from sims.eval.run import run_scene
     from sims.suite.runner import Progress, run_suite
 
     try:
         runs = make_runs(methods, levels, a.duration)
+        franka = franka_suite(a.franka_suite) if a.franka_suite is not None else None
     except InvalidParameterError as e:
         p.error(str(e))
     seeds = list(range(a.first_seed, a.first_seed + n_seeds))
@@ -99,7 +102,7 @@ def main(argv: list[str] | None = None) -> int:
     meta = {"code_hash": code_hash(), "seeds": [seeds[0], seeds[-1]], "methods": methods, "levels": levels,
             "noise_seeds": noise_seeds, "duration": a.duration, "workers": a.workers,
             "scheduler": a.scheduler, "computed": len(fresh), "cached": len(cached), "wall_time_s": wall}
-    report = build_report(cached + fresh, methods, levels, seeds, meta)
+    report = build_report(cached + fresh, methods, levels, seeds, meta, franka)
     (out / "report.json").write_text(json.dumps(report, indent=1) + "\n")
     figs: list[str] = []
     if not a.no_figures:

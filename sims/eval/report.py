@@ -12,11 +12,14 @@ STEP_BINS`).
 
 from __future__ import annotations
 
+import json
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from runtime.errors import InvalidParameterError
 from sims.eval.noise import LEVELS
 from sims.eval.run import STEP_BINS
 from sims.suite.summary import rate
@@ -68,9 +71,11 @@ def aggregate(recs: Sequence[dict[str, Any]]) -> dict[str, Any]:
 
 
 def build_report(recs: Sequence[dict[str, Any]], methods: Sequence[str], levels: Sequence[str],
-                 seeds: Sequence[int], meta: dict[str, Any]) -> dict[str, Any]:
+                 seeds: Sequence[int], meta: dict[str, Any],
+                 franka: dict[str, Any] | None = None) -> dict[str, Any]:
     """report.json: ``{"suites": {"mobile": {...}, "franka": {...}}, "run": meta}``; a method's top-level
-    statistics are those of noise level ``"0"``, and ``noise`` holds every level it ran at."""
+    statistics are those of noise level ``"0"``, and ``noise`` holds every level it ran at. ``franka``:
+    the Simulation 2 suite (:func:`franka_suite`), or None (reported as not run)."""
     out: dict[str, Any] = {}
     for m in methods:
         per = {n: aggregate([r for r in recs if r["method"] == m and r["noise"] == n]) for n in levels}
@@ -81,8 +86,32 @@ def build_report(recs: Sequence[dict[str, Any]], methods: Sequence[str], levels:
               "level_definitions": {n: {"sigma": sg, "bias": b} for n, (sg, b) in LEVELS.items()
                                     if n in levels},
               "methods": out}
-    franka = {"status": "not_run", "reason": "the Franka suite of issue 11 is not built yet (2D part first)"}
+    if franka is None:
+        franka = {"status": "not_run",
+                  "reason": "no --franka-suite folder given (python -m sims.franka.suite)"}
     return {"suites": {"mobile": mobile, "franka": franka}, "run": meta}
+
+
+def franka_suite(folder: Path) -> dict[str, Any]:
+    """The ``franka`` suite of report.json from a finished ``python -m sims.franka.suite`` folder (its
+    ``summary.json`` and ``meta.json``): ``{"status": "run", "seeds": N, "methods": {NAME: summary}}``,
+    each summary with the schema's keys (:mod:`sims.franka.suite.summary`); no velocity noise.
+
+    Raises
+    ------
+    InvalidParameterError
+        The folder has no readable summary.json / meta.json.
+    """
+    try:
+        summary = json.loads((folder / "summary.json").read_text())
+        meta = json.loads((folder / "meta.json").read_text())
+    except (OSError, ValueError) as e:
+        raise InvalidParameterError(f"{folder} is not a finished Franka suite folder: {e}",
+                                    folder=str(folder)) from None
+    methods = summary["variants"]
+    seeds = max((m["scenes"] for m in methods.values()), default=0)
+    return {"status": "run", "seeds": seeds, "source": str(folder), "run": meta, "noise": "not run",
+            "methods": methods}
 
 
 def _pct(s: dict[str, Any]) -> str:
@@ -138,5 +167,22 @@ def markdown(report: dict[str, Any], figures: Sequence[str] = ()) -> str:
     lines += ["", f"Runs that raised: {errs or 'none'}.", ""]
     lines += [f"![{f}]({f})" for f in figures]
     fr = report["suites"]["franka"]
-    lines += ["", f"Franka suite: {fr['status']} ({fr.get('reason', '')}).", ""]
-    return "\n".join(lines)
+    if fr["status"] != "run":
+        lines += ["", f"Franka suite: {fr['status']} ({fr.get('reason', '')}).", ""]
+        return "\n".join(lines)
+    lines += ["", "## Simulation 2 (Franka, every body refereed)", "",
+              f"{fr['seeds']} random scenes (`sims.franka.suite`, seeds {fr['run'].get('seeds')}; "
+              f"some methods on a subset: {fr['run'].get('subset') or 'none'}); no velocity noise. "
+              "Collision: any body touches any obstacle, over the scenes the hold witness certifies "
+              "avoidable.", "",
+              "| method | collision | not certified | min dist p5 [m] | tracking RMS [m] | QP fallback steps "
+              "| step µs median |", "|---|---|---|---|---|---|---|"]
+    for m, s in fr["methods"].items():
+        c = s["collision"]
+        lo, hi = c["ci95"]
+        pct = "–" if not c["n"] else \
+            f"{c['k']}/{c['n']} = {100 * c['rate']:.1f} % [{100 * lo:.0f}, {100 * hi:.0f}]"
+        fb = "–" if s["qp_fallback_rate"] is None else f"{100 * s['qp_fallback_rate']:.2f} %"
+        lines.append(f"| {m} | {pct} | {s['unavoidable']} | {_f(s['min_distance_p5'])} | "
+                     f"{_f(s['tracking_rms'])} | {fb} | {_f(s['step_us_median'], '.0f')} |")
+    return "\n".join(lines) + "\n"

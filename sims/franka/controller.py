@@ -11,7 +11,10 @@ Pinocchio's frame Jacobians (:mod:`sims.franka.bodies`):
    oriented box around its URDF collision geometry (:mod:`runtime.robots.bodies`). Pairs whose bounding
    spheres are more than ``arm.prefilter_distance`` apart are not evaluated (the spheres contain the boxes,
    so their gap is a lower bound of the distance). Where a row is imposed is decided per pair by
-   :mod:`runtime.barriers.trigger` (eq. 36, optionally latched).
+   :mod:`runtime.barriers.trigger` (eq. 36, optionally latched). With ``barrier.kind`` =
+   ``"distance_hocbf"`` (issue 11 baseline) each pair gets instead the bounding-sphere distance HOCBF
+   ψ = ḣ + γ1 h of :mod:`runtime.barriers.baselines.distance_hocbf3d`, imposed at every step, in the same
+   rows (its record's h is ψ, its gradients those of ψ) and without the tightening ε.
 4. CBF-QP on F (eqs. 40–41, 44), one row per imposed pair: with τ* = Jᵀ F + N τ (eq. 45),
    q̈ = M⁻¹(Jᵀ F + N τ − C q̇ − G), so body b's centroid acceleration v̇_b = J_b q̈ + J̇_b q̇ is affine in F:
 
@@ -40,6 +43,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from runtime.barriers.barrier import Array, BodyRates, CbfEvaluation, lie_derivatives
+from runtime.barriers.baselines.distance_hocbf3d import DistanceHocbf3D
 from runtime.barriers.cbf3d import DirectionalProjectionCbf3D
 from runtime.barriers.kinks import MAX_PLANES
 from runtime.barriers.trigger import LatchedBarrier
@@ -131,13 +135,21 @@ class Controller:
         self.pair_index = [(i, j) for i in range(len(self.arm.bodies)) for j in range(len(self.obstacles))]
         self.pairs = tuple(f"{self.arm.bodies[i].name}/{self.obstacles[j].name}" for i, j in self.pair_index)
         self.barriers = []
+        baseline = sc.barrier.kind == "distance_hocbf"
         for i, j in self.pair_index:
-            cbf = DirectionalProjectionCbf3D(
-                self.arm.bodies[i].shape, self.obstacles[j].shape, sc.cbf.kappa, sc.alpha0,
-                v_floor=sc.cbf.v_floor, alpha0_rate=sc.cbf.alpha0_rate, hull_tol=sc.cbf.hull_tol,
-                padding=sc.cbf.padding, gradients=sc.gradients, kink_angle=sc.cbf.kink_angle)
+            cbf: DirectionalProjectionCbf3D | DistanceHocbf3D
+            if baseline:  # imposed at every step: eq. 36's pass-through never switches it off
+                cbf = DistanceHocbf3D(self.arm.bodies[i].radius, self._obs_radius[j], sc.barrier.gamma1,
+                                      margin=sc.barrier.margin)
+            else:
+                cbf = DirectionalProjectionCbf3D(
+                    self.arm.bodies[i].shape, self.obstacles[j].shape, sc.cbf.kappa, sc.alpha0,
+                    v_floor=sc.cbf.v_floor, alpha0_rate=sc.cbf.alpha0_rate, hull_tol=sc.cbf.hull_tol,
+                    padding=sc.cbf.padding, gradients=sc.gradients, kink_angle=sc.cbf.kink_angle)
             self.barriers.append(LatchedBarrier(cbf, sc.alpha0, tr.release_cosine, tr.release_speed,
-                                                mode=tr.mode))
+                                                mode="centroid" if baseline else tr.mode))
+        #: the QP's tightening ε of h: ``cbf.h_margin`` for the DP-CBF (the baseline has its own margin)
+        self._h_margin = 0.0 if baseline else sc.cbf.h_margin
         qp = sc.qp
         self._bound = qp.wrench_max
         sides = 2**MAX_PLANES if sc.cbf.kink_angle > 0 else 0  # one-sided rows per pair at most
@@ -215,7 +227,7 @@ class Controller:
             rows[p] = PairRow(ev.h, ev.alpha, ev.alpha0, ev.d_min, ev.active, latched, lf, lg)
         if self.use_cbf:
             brake = terms.lam @ (-BRAKE_GAIN * terms.twist) + terms.mu + terms.p
-            margin = self.sc.cbf.h_margin
+            margin = self._h_margin
             qh = [rows[p].h for p in imposed] + [e[0] for e in extra]
             qlf = [rows[p].lf for p in imposed] + [e[1] for e in extra]
             qlg = [rows[p].lg for p in imposed] + [e[2] for e in extra]

@@ -155,3 +155,39 @@ def compute_metrics(sc: Scenario, r: SimResult, scenario_path: str = "") -> dict
         "referee_time_s": r.referee_time,
         "wall_time_s": r.wall_time,
     }
+
+
+def run_record(sc: Scenario, m: dict[str, Any]) -> dict[str, Any]:
+    """The flat record of one run (sweeps and the random suite) from its metrics ``m``.
+
+    Keys: ``delta`` (the α0 offset used), ``h_margin``, ``hull_tol`` and ``duration`` [s] (as run),
+    ``use_cbf``, ``collided`` (any body, the body referee), ``collided_block``, ``bodies_in_contact``,
+    ``closest_body`` and ``min_distance`` [m] (of any body), ``min_distance_block`` [m],
+    ``body_min_distance`` (per body [m]), ``min_h_imposed`` (null if never imposed),
+    ``negative_activations`` (activations starting with h < 0), ``negative_h_active_steps`` (imposed
+    pair-steps with h < 0), ``cbf_imposed_steps``, ``cbf_violations`` and ``cbf_min_realized`` [1/s]
+    (realized ḣ + γh, :mod:`sims.cbf_condition`), ``relaxed_steps`` (hard QP infeasible), ``qp_failures``,
+    ``saturated_steps``, ``final_tracking_error`` and ``tracking_rms`` [m], ``step_p50_us`` and
+    ``step_p99_us`` (controller step [µs]), ``wall_time_s``.
+    """
+    cond = m["cbf_condition"]
+    min_h = [v for v in m["min_h"].values() if v is not None]
+    return {
+        "delta": sc.alpha0.delta, "h_margin": sc.cbf.h_margin, "hull_tol": sc.cbf.hull_tol,
+        "duration": sc.duration, "use_cbf": m["use_cbf"],
+        "collided": m["collided"], "collided_block": m["collided_block"],
+        "bodies_in_contact": m["bodies_in_contact"], "closest_body": m["closest_body"],
+        "min_distance": m["min_distance_any_body"],
+        "min_distance_block": m["bodies"]["block"]["min_distance"],
+        "body_min_distance": {b: v["min_distance"] for b, v in m["bodies"].items()},
+        "min_h_imposed": min(min_h) if min_h else None,
+        "negative_activations": len(m["negative_activations"]),
+        "negative_h_active_steps": m["negative_h_active_steps"],
+        "cbf_imposed_steps": cond["imposed_steps"], "cbf_violations": cond["violations"],
+        "cbf_min_realized": cond["min_realized"],
+        "relaxed_steps": m["statuses"].get("relaxed", 0), "qp_failures": m["qp_failures"],
+        "saturated_steps": m["saturated_steps"],
+        "final_tracking_error": m["final_tracking_error"], "tracking_rms": m["tracking_rms"],
+        "step_p50_us": m["timing_us"]["total"].get("p50"), "step_p99_us": m["timing_us"]["total"].get("p99"),
+        "wall_time_s": m["wall_time_s"],
+    }

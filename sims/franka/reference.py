@@ -105,3 +105,16 @@ def joint_reference(sc: Scenario, model: FrankaModel) -> JointReference:
         q = q + dt * dq
     ddqs = np.gradient(dqs, dt, axis=0)
     return JointReference(t, qs, dqs, ddqs, xs, dxs, rot0)
+
+
+_CACHE: dict[tuple[object, ...], JointReference] = {}  # per process (one Dask worker runs many scenes)
+
+
+def shared_joint_reference(sc: Scenario, model: FrankaModel) -> JointReference:
+    """:func:`joint_reference`, computed once per process for each (q0, task, dt, duration): it does not
+    depend on the obstacles or the CBF settings, so the runs of a sweep or a suite share it."""
+    key = (tuple(float(x) for x in sc.robot.q0_deg), tuple(sorted(vars(sc.task).items())), sc.dt,
+           sc.duration)
+    if key not in _CACHE:
+        _CACHE[key] = joint_reference(sc, model)
+    return _CACHE[key]

@@ -131,6 +131,33 @@ class ArmConfig:
         return ALL_BODIES if self.guard == "all" else (BLOCK,)
 
 
+#: Barrier kinds of section ``barrier``: the 3D DP-CBF, or the bounding-sphere distance HOCBF baseline.
+BARRIER_KINDS = ("dp", "distance_hocbf")
+
+
+@dataclass(frozen=True, kw_only=True)
+class FrankaBarrierConfig:
+    """Which barrier each guarded body–obstacle pair gets (section ``barrier``; issue 11 baselines).
+
+    Attributes
+    ----------
+    kind : {"dp", "distance_hocbf"}
+        ``"dp"``: the 3D directional projection CBF of section ``cbf`` (eqs. 33–38), the default.
+        ``"distance_hocbf"``: the distance of bounding spheres (each box's half diagonal) as a second-order
+        HOCBF ψ1 = ḣ + γ1 h (:mod:`runtime.barriers.baselines.distance_hocbf3d`), imposed at every step on
+        the pairs the pre-filter keeps; it ignores ``cbf`` and ``trigger``, and the QP's γ is its class-K
+        gain.
+    gamma1 : float
+        γ1 [1/s] of the HOCBF, > 0.
+    margin : float
+        Clearance [m] added to the spheres' radii, ≥ 0.
+    """
+
+    kind: str = choice(BARRIER_KINDS, default="dp")
+    gamma1: float = number(5.0, gt=0.0)
+    margin: float = number(0.0, ge=0.0)
+
+
 @dataclass(frozen=True, kw_only=True)
 class Task:
     """The reference motion and the nominal controller (section ``task``).
@@ -207,6 +234,8 @@ class Scenario(ScenarioBase):
         Further obstacles, each against every guarded body.
     arm : ArmConfig
         The guarded bodies (default: all).
+    barrier : FrankaBarrierConfig
+        The DP-CBF (default) or a baseline of issue 11.
     task : Task
     cbf : SpatialCbfConfig
         The 3D DP-CBF (eqs. 33–38), one per guarded body and obstacle.
@@ -221,6 +250,7 @@ class Scenario(ScenarioBase):
     qp: FrankaQpConfig
     more_obstacles: tuple[StaticBox, ...] | None = None
     arm: ArmConfig = dataclasses.field(default_factory=ArmConfig)
+    barrier: FrankaBarrierConfig = dataclasses.field(default_factory=FrankaBarrierConfig)
 
     @property
     def obstacle_list(self) -> tuple[StaticBox, ...]:

@@ -103,35 +103,16 @@ def grid(kind: str = "split") -> list[GridPoint]:
     return out
 
 
-_REFERENCES: dict[str, Any] = {}  # per process: the joint reference depends on robot, task, dt, duration
-
-
-def _reference(sc: Any, data: dict[str, Any], model: Any) -> Any:
-    from sims.franka.reference import joint_reference
-
-    key = json.dumps({k: data.get(k) for k in ("robot", "task", "dt", "duration")}, sort_keys=True)
-    if key not in _REFERENCES:
-        _REFERENCES[key] = joint_reference(sc, model)
-    return _REFERENCES[key]
-
-
 def run_point(point: GridPoint, scenario: str = str(DEFAULT_SCENARIO),
               duration: float | None = None) -> dict[str, Any]:
     """One run and its record; an exception is recorded under ``error``, not raised.
 
-    Record keys: the point's fields, ``delta`` (the offset used), ``h_margin``, ``hull_tol`` and
-    ``duration`` [s] (as run), ``collided`` (any body, the body referee), ``collided_block``,
-    ``bodies_in_contact``, ``closest_body`` and ``min_distance`` [m] (of any body), ``min_distance_block``
-    [m], ``body_min_distance`` (per body [m]), ``min_h_imposed`` (null if never imposed),
-    ``negative_activations`` (activations starting with h < 0), ``negative_h_active_steps`` (imposed
-    pair-steps with h < 0), ``cbf_imposed_steps``, ``cbf_violations`` and ``cbf_min_realized`` [1/s]
-    (realized ḣ + γh, :mod:`sims.cbf_condition`), ``relaxed_steps`` (hard QP infeasible), ``qp_failures``,
-    ``final_tracking_error`` and ``tracking_rms`` [m], ``step_p50_us`` (controller step median [µs]),
-    ``wall_time_s``.
+    Record keys: the point's fields, ``name``, and those of :func:`sims.franka.metrics.run_record`.
     """
     from runtime.robots.franka import FrankaModel
     from sims.config import build, merge, read_scenario
-    from sims.franka.metrics import compute_metrics
+    from sims.franka.metrics import compute_metrics, run_record
+    from sims.franka.reference import shared_joint_reference
     from sims.franka.scenario import Scenario
     from sims.franka.simulate import simulate
 
@@ -142,28 +123,11 @@ def run_point(point: GridPoint, scenario: str = str(DEFAULT_SCENARIO),
             data = merge(data, {"duration": duration})
         sc = build(Scenario, data, file=f"<sweep {point.name}>")
         model = FrankaModel()
-        m = compute_metrics(sc, simulate(sc, model=model, reference=_reference(sc, data, model)), scenario)
+        m = compute_metrics(sc, simulate(sc, model=model, reference=shared_joint_reference(sc, model)),
+                            scenario)
     except Exception as e:  # noqa: BLE001 - a failed run is a result, recorded with its error
         return {**base, "error": "".join(traceback.format_exception_only(type(e), e)).strip()}
-    cond = m["cbf_condition"]
-    min_h = [v for v in m["min_h"].values() if v is not None]
-    return {
-        **base, "delta": sc.alpha0.delta, "h_margin": sc.cbf.h_margin, "hull_tol": sc.cbf.hull_tol,
-        "duration": sc.duration,
-        "collided": m["collided"], "collided_block": m["collided_block"],
-        "bodies_in_contact": m["bodies_in_contact"], "closest_body": m["closest_body"],
-        "min_distance": m["min_distance_any_body"],
-        "min_distance_block": m["bodies"]["block"]["min_distance"],
-        "body_min_distance": {b: v["min_distance"] for b, v in m["bodies"].items()},
-        "min_h_imposed": min(min_h) if min_h else None,
-        "negative_activations": len(m["negative_activations"]),
-        "negative_h_active_steps": m["negative_h_active_steps"],
-        "cbf_imposed_steps": cond["imposed_steps"], "cbf_violations": cond["violations"],
-        "cbf_min_realized": cond["min_realized"],
-        "relaxed_steps": m["statuses"].get("relaxed", 0), "qp_failures": m["qp_failures"],
-        "final_tracking_error": m["final_tracking_error"], "tracking_rms": m["tracking_rms"],
-        "step_p50_us": m["timing_us"]["total"].get("p50"), "wall_time_s": m["wall_time_s"],
-    }
+    return {**base, **run_record(sc, m)}
 
 
 def run_sweep(points: Sequence[GridPoint], *, workers: int = 2, scenario: str = str(DEFAULT_SCENARIO),

@@ -1,9 +1,11 @@
-"""Baseline barriers of issue 11 behind the DP-CBF's ``evaluate`` / ``distance`` interface (2D, NumPy only).
+"""Baseline barriers of issue 11 behind the DP-CBF's ``evaluate`` / ``distance`` interface (NumPy only).
 
 * :class:`~runtime.barriers.baselines.distance_hocbf.DistanceHocbf2D`: distance on covering circles as a
   second-order HOCBF ψ1 = ḣ + γ1 h (Xiao & Belta);
 * :class:`~runtime.barriers.baselines.collision_cone.CollisionConeCbf2D`: the collision-cone CBF C3BF
-  (Thontepu et al. 2023) on bounding circles.
+  (Thontepu et al. 2023) on bounding circles;
+* :class:`~runtime.barriers.baselines.distance_hocbf3d.DistanceHocbf3D`: in 3D, the distance of bounding
+  spheres as a second-order HOCBF (Simulation 2, every guarded body).
 
 Each returns a :class:`runtime.barriers.barrier.CbfEvaluation` (h, gradients of both bodies' position,
 heading and velocity, ``active`` always True, α0 = α̇0 = 0) that the CBF-QP of
