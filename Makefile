@@ -14,7 +14,7 @@ FRANKA_SRC := codegen/franka.py codegen/exact.py runtime/robots/urdf.py codegen/
               codegen/emit.py codegen/registry.py
 OUT    := out
 
-.PHONY: help venv generate generate-core build build-core test test-fast sim bench eval eval-quick lint check-generated clean
+.PHONY: help venv generate generate-core build build-core test test-fast sim bench eval eval-quick franka-suite lint check-generated clean
 .DEFAULT_GOAL := help
 
 help:  ## list targets
@@ -75,8 +75,13 @@ sim: build  ## Simulations 1 and 2 with/without the CBF (+ a stress case): figur
 bench: build  ## benchmarks: writes out/bench/bench.json and a table
 	$(PY) -m bench --out $(OUT)/bench
 
-eval: build-core  ## issue 11: DP-CBF vs baselines x velocity noise, 500 random scenes (Dask): out/eval/report.md
-	$(PY) -m sims.eval --out $(OUT)/eval
+eval: franka-suite  ## issue 11: DP-CBF vs baselines x velocity noise, 500 random 2D scenes + the Franka suite (Dask): out/eval/report.md
+	$(PY) -m sims.eval --out $(OUT)/eval --franka-suite $(OUT)/franka_suite
+
+# --resume: a rerun computes only the (seed, variant) runs that are missing or failed
+franka-suite: build  ## issue 15: 120 random Simulation 2 scenes x (shipped, eq. 36, paper, sphere HOCBF, C3BF, no CBF), every body refereed (Dask): out/franka_suite/summary.md
+	$(PY) -m sims.franka.suite --seeds 0-119 --variants shipped nocbf distance_hocbf paper eq36 c3bf \
+	  --subset paper=40 eq36=40 c3bf=40 --resume --out $(OUT)/franka_suite
 
 eval-quick: build-core  ## the CI set of the evaluation (4 scenes, 3 noise levels, <= 3 min on 2 cores): out/eval-quick/report.md
 	$(PY) -m sims.eval --quick --out $(OUT)/eval-quick

@@ -12,9 +12,10 @@ Pinocchio's frame Jacobians (:mod:`sims.franka.bodies`):
    spheres are more than ``arm.prefilter_distance`` apart are not evaluated (the spheres contain the boxes,
    so their gap is a lower bound of the distance). Where a row is imposed is decided per pair by
    :mod:`runtime.barriers.trigger` (eq. 36, optionally latched). With ``barrier.kind`` =
-   ``"distance_hocbf"`` (issue 11 baseline) each pair gets instead the bounding-sphere distance HOCBF
-   ψ = ḣ + γ1 h of :mod:`runtime.barriers.baselines.distance_hocbf3d`, imposed at every step, in the same
-   rows (its record's h is ψ, its gradients those of ψ) and without the tightening ε.
+   ``"distance_hocbf"`` or ``"c3bf"`` (issue 11 baselines) each pair gets instead the bounding-sphere
+   distance HOCBF ψ = ḣ + γ1 h (:mod:`runtime.barriers.baselines.distance_hocbf3d`) or the collision-cone
+   CBF (:mod:`runtime.barriers.baselines.collision_cone3d`), imposed at every step, in the same rows (the
+   record's h is ψ or the cone's h, with its gradients) and without the tightening ε.
 4. CBF-QP on F (eqs. 40–41, 44), one row per imposed pair: with τ* = Jᵀ F + N τ (eq. 45),
    q̈ = M⁻¹(Jᵀ F + N τ − C q̇ − G), so body b's centroid acceleration v̇_b = J_b q̈ + J̇_b q̇ is affine in F:
 
@@ -43,6 +44,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from runtime.barriers.barrier import Array, BodyRates, CbfEvaluation, lie_derivatives
+from runtime.barriers.baselines.collision_cone3d import CollisionConeCbf3D
 from runtime.barriers.baselines.distance_hocbf3d import DistanceHocbf3D
 from runtime.barriers.cbf3d import DirectionalProjectionCbf3D
 from runtime.barriers.kinks import MAX_PLANES
@@ -135,12 +137,15 @@ class Controller:
         self.pair_index = [(i, j) for i in range(len(self.arm.bodies)) for j in range(len(self.obstacles))]
         self.pairs = tuple(f"{self.arm.bodies[i].name}/{self.obstacles[j].name}" for i, j in self.pair_index)
         self.barriers = []
-        baseline = sc.barrier.kind == "distance_hocbf"
+        baseline = sc.barrier.kind != "dp"
         for i, j in self.pair_index:
-            cbf: DirectionalProjectionCbf3D | DistanceHocbf3D
-            if baseline:  # imposed at every step: eq. 36's pass-through never switches it off
-                cbf = DistanceHocbf3D(self.arm.bodies[i].radius, self._obs_radius[j], sc.barrier.gamma1,
-                                      margin=sc.barrier.margin)
+            cbf: DirectionalProjectionCbf3D | DistanceHocbf3D | CollisionConeCbf3D
+            radii = (self.arm.bodies[i].radius, self._obs_radius[j])
+            # the baselines are imposed at every step: eq. 36's pass-through never switches them off
+            if sc.barrier.kind == "distance_hocbf":
+                cbf = DistanceHocbf3D(*radii, sc.barrier.gamma1, margin=sc.barrier.margin)
+            elif sc.barrier.kind == "c3bf":
+                cbf = CollisionConeCbf3D(*radii, margin=sc.barrier.margin)
             else:
                 cbf = DirectionalProjectionCbf3D(
                     self.arm.bodies[i].shape, self.obstacles[j].shape, sc.cbf.kappa, sc.alpha0,

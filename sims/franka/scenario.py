@@ -131,8 +131,8 @@ class ArmConfig:
         return ALL_BODIES if self.guard == "all" else (BLOCK,)
 
 
-#: Barrier kinds of section ``barrier``: the 3D DP-CBF, or the bounding-sphere distance HOCBF baseline.
-BARRIER_KINDS = ("dp", "distance_hocbf")
+#: Barrier kinds of section ``barrier``: the 3D DP-CBF, or a bounding-sphere baseline of issue 11.
+BARRIER_KINDS = ("dp", "distance_hocbf", "c3bf")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -141,14 +141,15 @@ class FrankaBarrierConfig:
 
     Attributes
     ----------
-    kind : {"dp", "distance_hocbf"}
+    kind : {"dp", "distance_hocbf", "c3bf"}
         ``"dp"``: the 3D directional projection CBF of section ``cbf`` (eqs. 33–38), the default.
         ``"distance_hocbf"``: the distance of bounding spheres (each box's half diagonal) as a second-order
-        HOCBF ψ1 = ḣ + γ1 h (:mod:`runtime.barriers.baselines.distance_hocbf3d`), imposed at every step on
-        the pairs the pre-filter keeps; it ignores ``cbf`` and ``trigger``, and the QP's γ is its class-K
-        gain.
+        HOCBF ψ1 = ḣ + γ1 h (:mod:`runtime.barriers.baselines.distance_hocbf3d`). ``"c3bf"``: the
+        collision-cone CBF on the same spheres (:mod:`runtime.barriers.baselines.collision_cone3d`). Both
+        are imposed at every step on the pairs the pre-filter keeps, ignore ``cbf`` and ``trigger``, and
+        the QP's γ is their class-K gain.
     gamma1 : float
-        γ1 [1/s] of the HOCBF, > 0.
+        γ1 [1/s] of the HOCBF, > 0 (not used by ``c3bf``).
     margin : float
         Clearance [m] added to the spheres' radii, ≥ 0.
     """

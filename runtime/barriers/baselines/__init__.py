@@ -4,8 +4,9 @@
   second-order HOCBF ψ1 = ḣ + γ1 h (Xiao & Belta);
 * :class:`~runtime.barriers.baselines.collision_cone.CollisionConeCbf2D`: the collision-cone CBF C3BF
   (Thontepu et al. 2023) on bounding circles;
-* :class:`~runtime.barriers.baselines.distance_hocbf3d.DistanceHocbf3D`: in 3D, the distance of bounding
-  spheres as a second-order HOCBF (Simulation 2, every guarded body).
+* in 3D (Simulation 2, every guarded body): :class:`~runtime.barriers.baselines.distance_hocbf3d.
+  DistanceHocbf3D`, the distance of bounding spheres as a second-order HOCBF, and
+  :class:`~runtime.barriers.baselines.collision_cone3d.CollisionConeCbf3D`, the C3BF on the same spheres.
 
 Each returns a :class:`runtime.barriers.barrier.CbfEvaluation` (h, gradients of both bodies' position,
 heading and velocity, ``active`` always True, α0 = α̇0 = 0) that the CBF-QP of

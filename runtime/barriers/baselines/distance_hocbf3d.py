@@ -41,7 +41,8 @@ _ZERO3 = np.zeros(3)
 _ZERO3.flags.writeable = False
 
 
-def _vec3(name: str, v: Any) -> np.ndarray:
+def vec3(name: str, v: Any) -> np.ndarray:
+    """``v`` as a finite float 3-vector; a typed error naming ``name`` otherwise."""
     try:
         raw = np.asarray(v)
     except (TypeError, ValueError):  # ragged
@@ -94,7 +95,7 @@ class DistanceHocbf3D:
         NonFiniteInputError
             One is NaN or inf.
         """
-        pa, va, pb, vb = (_vec3(n, v) for n, v in (("pos_a", pos_a), ("vel_a", vel_a), ("pos_b", pos_b),
+        pa, va, pb, vb = (vec3(n, v) for n, v in (("pos_a", pos_a), ("vel_a", vel_a), ("pos_b", pos_b),
                                                    ("vel_b", vel_b)))
         d, dd = pa - pb, va - vb
         rho = float(np.linalg.norm(d))

@@ -8,6 +8,8 @@ after the scene's own keys, and whether the CBF is on):
 * ``eq36``: the shipped settings with the paper's trigger ⟨x_rel, v_rel⟩ ≤ 0 (eq. 36) instead of the latch;
 * ``distance_hocbf``: baseline (a) of issue 11, the bounding-sphere distance HOCBF on every guarded body
   (``barrier.kind``, :mod:`runtime.barriers.baselines.distance_hocbf3d`; γ1 = 5 /s, the QP's γ = 5 /s);
+* ``c3bf``: baseline (b), the collision-cone CBF on the same bounding spheres
+  (:mod:`runtime.barriers.baselines.collision_cone3d`);
 * ``nocbf``: the nominal controller (backstepping, eq. 43) without barriers.
 
 :func:`run_seed` is the ``task`` of :func:`sims.suite.runner.run_suite` (Dask-importable, module level);
@@ -35,6 +37,7 @@ def variants() -> dict[str, Variant]:
     return {"shipped": Variant("shipped"), "paper": Variant("paper", paper),
             "eq36": Variant("eq36", {"trigger": {"mode": "centroid"}}),
             "distance_hocbf": Variant("distance_hocbf", {"barrier": {"kind": "distance_hocbf"}}),
+            "c3bf": Variant("c3bf", {"barrier": {"kind": "c3bf"}}),
             "nocbf": Variant("nocbf", use_cbf=False)}
 
 

@@ -1,5 +1,6 @@
-"""Baseline (a) in 3D (issue 11): the bounding-sphere distance HOCBF, its gradient by finite differences,
-its Lie derivatives in the Simulation 2 controller against the realized ψ̇, and typed errors."""
+"""Baselines (a) and (b) in 3D (issue 11): the bounding-sphere distance HOCBF and collision-cone CBF, their
+gradients by finite differences, their Lie derivatives in the Simulation 2 controller against the realized
+rate, and typed errors."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ import numpy as np
 import pytest
 
 from runtime.barriers.barrier import BodyRates, lie_derivatives
+from runtime.barriers.baselines.collision_cone3d import CollisionConeCbf3D
 from runtime.barriers.baselines.distance_hocbf3d import DistanceHocbf3D
 from runtime.errors import InvalidParameterError, NonFiniteInputError
 from runtime.robots.franka import FrankaModel
@@ -19,21 +21,32 @@ from sims.franka.world import PandaPlant
 EYE = np.eye(3)
 
 
-def _psi(b: DistanceHocbf3D, pa, va, pb, vb) -> float:
+def _psi(b: DistanceHocbf3D | CollisionConeCbf3D, pa, va, pb, vb) -> float:
     return b.evaluate(pa, EYE, va, pb, EYE, vb).h
 
 
+@pytest.mark.parametrize("kind", ["hocbf", "c3bf"])
 @pytest.mark.parametrize("seed", range(20))
-def test_value_and_gradient_by_finite_differences(seed: int) -> None:
+def test_value_and_gradient_by_finite_differences(seed: int, kind: str) -> None:
     rng = np.random.default_rng(seed)
-    b = DistanceHocbf3D(rng.uniform(0, 0.2), rng.uniform(0, 0.2), rng.uniform(0.5, 10), margin=0.01)
     pa, pb = rng.normal(0, 0.5, 3), rng.normal(0, 0.5, 3)
     va, vb = rng.normal(0, 1, 3), rng.normal(0, 1, 3)
-    ev = b.evaluate(pa, EYE, va, pb, EYE, vb)
     d = pa - pb
-    h = np.linalg.norm(d) - b.radius
-    assert ev.h == pytest.approx(d @ (va - vb) / np.linalg.norm(d) + b.gamma1 * h, rel=1e-12)
-    assert ev.active and ev.d_min == max(h, 0.0) and ev.alpha0 == 0.0
+    if kind == "hocbf":
+        b: DistanceHocbf3D | CollisionConeCbf3D = DistanceHocbf3D(
+            rng.uniform(0, 0.2), rng.uniform(0, 0.2), rng.uniform(0.5, 10), margin=0.01)
+        assert isinstance(b, DistanceHocbf3D)
+        h = np.linalg.norm(d) - b.radius
+        expect = d @ (va - vb) / np.linalg.norm(d) + b.gamma1 * h
+    else:
+        b = CollisionConeCbf3D(rng.uniform(0, 0.2), rng.uniform(0, 0.2), margin=0.01)
+        h = np.linalg.norm(d) - b.radius
+        v = vb - va
+        vn = np.sqrt(v @ v + b.smoothing**2) - b.smoothing
+        expect = -d @ v + vn * np.sqrt(max(d @ d - b.radius**2, 0.0))
+    ev = b.evaluate(pa, EYE, va, pb, EYE, vb)
+    assert ev.h == pytest.approx(expect, rel=1e-12)
+    assert ev.active and ev.d_min == pytest.approx(max(h, 0.0), abs=1e-15) and ev.alpha0 == 0.0
     eps = 1e-6
     for name, grad, x in (("pa", ev.grad_a.position, pa), ("va", ev.grad_a.velocity, va),
                           ("pb", ev.grad_b.position, pb), ("vb", ev.grad_b.velocity, vb)):
@@ -77,8 +90,9 @@ def test_bad_parameters_are_typed_errors(kw) -> None:
         DistanceHocbf3D(args["radius_a"], args["radius_b"], args["gamma1"], margin=kw.get("margin", 0.0))
 
 
-def test_bad_states_are_typed_errors() -> None:
-    b = DistanceHocbf3D(0.1, 0.1)
+@pytest.mark.parametrize("cls", [DistanceHocbf3D, CollisionConeCbf3D])
+def test_bad_states_are_typed_errors(cls) -> None:
+    b = cls(0.1, 0.1)
     z = np.zeros(3)
     with pytest.raises(InvalidParameterError, match="pos_a"):
         b.evaluate(np.zeros(2), EYE, z, z, EYE, z)
@@ -88,11 +102,18 @@ def test_bad_states_are_typed_errors() -> None:
         b.evaluate(z, EYE, "abc", z, EYE, z)
 
 
-def test_franka_rows_predict_psidot() -> None:
-    """In the Simulation 2 controller (``barrier.kind`` = distance_hocbf) L_f ψ + L_g ψ F equals the
-    finite-difference ψ̇ of the next step, for every body, with a moving obstacle."""
+def test_c3bf_bad_smoothing() -> None:
+    with pytest.raises(InvalidParameterError, match="smoothing"):
+        CollisionConeCbf3D(0.1, 0.1, smoothing=0.0)
+
+
+@pytest.mark.parametrize("kind", ["distance_hocbf", "c3bf"])
+def test_franka_rows_predict_the_barrier_rate(kind: str) -> None:
+    """In the Simulation 2 controller (``barrier.kind`` = a baseline) L_f h + L_g h F equals the
+    finite-difference rate of the record's h (ψ for the HOCBF) at the next step, for every body, with a
+    moving obstacle."""
     shipped = load_scenario()
-    sc = replace(shipped, barrier=replace(shipped.barrier, kind="distance_hocbf"),
+    sc = replace(shipped, barrier=replace(shipped.barrier, kind=kind),
                  obstacle=replace(shipped.obstacle, velocity=np.array([0.2, -0.1, 0.05])),
                  arm=replace(shipped.arm, prefilter_distance=10.0))
     model = FrankaModel()
@@ -130,7 +151,7 @@ def test_scenario_section_barrier(tmp_path) -> None:
                                                                            "gamma1": 2.0}}))
     sc = load_scenario(f)
     assert (sc.barrier.kind, sc.barrier.gamma1, sc.barrier.margin) == ("distance_hocbf", 2.0, 0.0)
-    for bad in ({"kind": "c3bf"}, {"gamma1": 0.0}, {"spheres": 3}):
+    for bad in ({"kind": "hocbf"}, {"gamma1": 0.0}, {"spheres": 3}):
         f.write_text(json.dumps({"extends": str(DEFAULT_SCENARIO), "barrier": bad}))
         with pytest.raises(ScenarioError, match="barrier"):
             load_scenario(f)
