@@ -97,8 +97,9 @@ def main(argv: list[str] | None = None) -> int:
     order = {v: i for i, v in enumerate(names)}
     path.write_text("".join(json.dumps(r) + "\n" for r in sorted(
         recs, key=lambda r: (r["seed"], order.get(r["variant"], len(order))))))
-    meta = {"seeds": args.seeds, "variants": names, "duration": args.duration, "subset": {**prev.get("subset", {}), **subset},
-            "workers": args.workers, "wall_time_s": wall + prev.get("wall_time_s", 0.0)}
+    meta = {"seeds": args.seeds, "variants": names, "duration": args.duration,
+            "subset": {**prev.get("subset", {}), **subset}, "workers": args.workers,
+            "wall_time_s": wall + prev.get("wall_time_s", 0.0)}
     meta_path.write_text(json.dumps(meta) + "\n")
     from sims.franka.suite.summary import write_summary
 
