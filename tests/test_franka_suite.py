@@ -160,6 +160,8 @@ def test_cli_runs_a_seed_in_process_and_resumes(tmp_path) -> None:
     summary = json.loads((out / "summary.json").read_text())
     assert list(summary["variants"]) == ["nocbf", "distance_hocbf"]
     assert json.loads((out / "meta.json").read_text())["variants"] == ["nocbf", "distance_hocbf"]
+    assert main(["--out", str(out), "--report-only"]) == 0  # reads meta.json: same variants, same order
+    assert list(json.loads((out / "summary.json").read_text())["variants"]) == ["nocbf", "distance_hocbf"]
 
 
 def test_eval_report_takes_the_franka_suite(tmp_path) -> None:
@@ -168,7 +170,9 @@ def test_eval_report_takes_the_franka_suite(tmp_path) -> None:
 
     recs = [_rec(0), _rec(1, collided=True), _rec(2, avoidable=False)]
     meta = {"seeds": "0-2", "variants": ["shipped"], "subset": {}, "workers": 0, "wall_time_s": 1.0}
-    write_summary(recs, ["shipped"], tmp_path, meta=meta)
+    written = write_summary(recs, ["shipped"], tmp_path, meta=meta)
+    assert [w.name for w in written] == ["summary.json", "summary.md", "min_distance.png"]
+    assert (tmp_path / "min_distance.png").stat().st_size > 1000
     (tmp_path / "meta.json").write_text(json.dumps(meta))
     fr = franka_suite(tmp_path)
     assert fr["status"] == "run" and fr["seeds"] == 3

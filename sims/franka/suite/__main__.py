@@ -61,8 +61,10 @@ def main(argv: list[str] | None = None) -> int:
             p.error(f"--report-only: {path} has no records")
         from sims.franka.suite.summary import write_summary
 
-        names = list(dict.fromkeys(r["variant"] for r in recs))
-        for w in write_summary(recs, names, args.out):
+        meta_file = args.out / "meta.json"
+        meta = json.loads(meta_file.read_text()) if meta_file.exists() else None
+        names = (meta or {}).get("variants") or list(dict.fromkeys(r["variant"] for r in recs))
+        for w in write_summary(recs, names, args.out, meta=meta):
             print(f"wrote {w}")
         return 0
     try:

@@ -147,9 +147,12 @@ def markdown(summary: dict[str, Any], meta: dict[str, Any] | None = None) -> str
 
 def write_summary(records: Sequence[dict[str, Any]], variants: Sequence[str], out: Path,
                   meta: dict[str, Any] | None = None) -> list[Path]:
-    """Write ``summary.json`` and ``summary.md`` into ``out``; returns the paths."""
+    """Write ``summary.json``, ``summary.md`` and ``min_distance.png`` (:mod:`sims.franka.suite.figure`)
+    into ``out``; returns the paths."""
+    from sims.franka.suite.figure import write_figure
+
     s = summarize(records, variants)
     js, md = out / "summary.json", out / "summary.md"
     js.write_text(json.dumps({"meta": meta or {}, "variants": s}, indent=1) + "\n")
-    md.write_text(markdown(s, meta))
-    return [js, md]
+    md.write_text(markdown(s, meta) + "\n![closest approach per variant](min_distance.png)\n")
+    return [js, md, write_figure(records, variants, out)]
