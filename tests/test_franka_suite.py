@@ -187,3 +187,17 @@ def test_eval_report_takes_the_franka_suite(tmp_path) -> None:
     assert "## Simulation 2 (Franka" in md and "| shipped | 1/2 = 50.0 %" in md
     with pytest.raises(InvalidParameterError, match="not a finished Franka suite"):
         franka_suite(tmp_path / "missing")
+
+
+def test_summary_compares_variants_on_their_common_seeds(tmp_path) -> None:
+    from sims.franka.suite.summary import common_seeds, write_summary
+
+    a = [_rec(s, collided=s == 3) for s in range(4)]
+    b = [{**_rec(s, collided=True), "variant": "paper"} for s in (0, 1)]
+    assert common_seeds(a + b, ["shipped", "paper"]) == {0, 1}
+    write_summary(a + b, ["shipped", "paper"], tmp_path)
+    js = json.loads((tmp_path / "summary.json").read_text())
+    assert js["variants"]["shipped"]["collision"]["k"] == 1  # seed 3, outside the common seeds
+    assert js["common_seeds"]["seeds"] == [0, 1]
+    assert js["common_seeds"]["variants"]["shipped"]["collision"]["k"] == 0
+    assert "| paper | 2/2 = 100.0 %" in (tmp_path / "summary.md").read_text()

@@ -87,6 +87,12 @@ def summarize_variant(recs: Sequence[dict[str, Any]]) -> dict[str, Any]:
     }
 
 
+def common_seeds(records: Sequence[dict[str, Any]], variants: Sequence[str]) -> set[int]:
+    """The seeds that every one of ``variants`` has a record of (errors included)."""
+    sets = [{r["seed"] for r in records if r["variant"] == v} for v in variants]
+    return set.intersection(*sets) if sets else set()
+
+
 def summarize(records: Sequence[dict[str, Any]], variants: Sequence[str]) -> dict[str, Any]:
     """{variant: summary} for the given variant names (in that order)."""
     return {v: summarize_variant([r for r in records if r["variant"] == v]) for v in variants}
@@ -152,7 +158,16 @@ def write_summary(records: Sequence[dict[str, Any]], variants: Sequence[str], ou
     from sims.franka.suite.figure import write_figure
 
     s = summarize(records, variants)
+    common = common_seeds(records, variants)
+    paired = summarize([r for r in records if r["seed"] in common], variants)
     js, md = out / "summary.json", out / "summary.md"
-    js.write_text(json.dumps({"meta": meta or {}, "variants": s}, indent=1) + "\n")
-    md.write_text(markdown(s, meta) + "\n![closest approach per variant](min_distance.png)\n")
+    doc = {"meta": meta or {}, "variants": s, "common_seeds": {"seeds": sorted(common), "variants": paired}}
+    js.write_text(json.dumps(doc, indent=1) + "\n")
+    text = markdown(s, meta)
+    if any(p["scenes"] != v["scenes"] for p, v in zip(paired.values(), s.values(), strict=True)):
+        text += (f"\nOn the {len(common)} seeds every variant ran (a paired comparison; any body touches, "
+                 "avoidable scenes):\n\n| variant | collision | not certified: collision |\n|---|---|---|\n")
+        text += "".join(f"| {v} | {_pct(p['collision'])} | {_pct(p['collision_not_certified'])} |\n"
+                        for v, p in paired.items())
+    md.write_text(text + "\n![closest approach per variant](min_distance.png)\n")
     return [js, md, write_figure(records, variants, out)]
