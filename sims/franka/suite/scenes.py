@@ -6,8 +6,10 @@ the same scene on every machine. Frame W (robot base), metres, seconds.
 * ``kind`` uniformly among :data:`KINDS`:
 
   - ``static``: the cube at rest;
-  - ``moving``: constant velocity, speed U(0.03, 0.10) m/s, horizontal, at U(−45°, 45°) from the radial
-    direction of the arc's centre through the cube (outward or inward, equally likely);
+  - ``moving``: constant velocity, speed U(0.03, 0.10) m/s, horizontal, at U(−45°, 45°) from the outward
+    radial direction of the arc's centre through the cube, i.e. across the block's path like
+    ``moving.json`` (inward headings, :data:`INWARD` = 0, would run the cube on into the arm's base column
+    after the encounter: a scene no controller of the block can avoid);
   - ``arc``: the same speed and heading, turning at ω = ±U(0.2, 0.6) rad/s (:mod:`sims.franka.motion`);
   - ``two``: a static cube and a second static cube ``cube2`` near the end of the arc.
 * The cube's edge is U(0.08, 0.16) m; its centre *at the encounter time* :data:`T_ENCOUNTER` (when the
