@@ -8,8 +8,9 @@ the same scene on every machine. Frame W (robot base), metres, seconds.
   - ``static``: the cube at rest;
   - ``moving``: constant velocity, speed U(0.03, 0.10) m/s, horizontal, at U(−45°, 45°) from the outward
     radial direction of the arc's centre through the cube, i.e. across the block's path like
-    ``moving.json`` (inward headings, :data:`INWARD` = 0, would run the cube on into the arm's base column
-    after the encounter: a scene no controller of the block can avoid);
+    ``moving.json`` (:data:`INWARD` = 0: no inward headings, which carry the cube on towards the arm's
+    base after the encounter; with half of them inward the hold witness certifies 35 instead of 39 of the
+    58 moving and arc scenes of seeds 0–119);
   - ``arc``: the same speed and heading, turning at ω = ±U(0.2, 0.6) rad/s (:mod:`sims.franka.motion`);
   - ``two``: a static cube and a second static cube ``cube2`` near the end of the arc.
 * The cube's edge is U(0.08, 0.16) m; its centre *at the encounter time* :data:`T_ENCOUNTER` (when the
