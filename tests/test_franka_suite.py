@@ -102,7 +102,7 @@ def _rec(seed: int, *, avoidable: bool = True, collided: bool = False, kind: str
     if error:
         return {"seed": seed, "variant": "shipped", "error": "boom"}
     return {"seed": seed, "variant": "shipped", "kind": kind, "avoidable": avoidable, "use_cbf": True,
-            "collided": collided, "collided_block": collided, "min_distance": -0.01 if collided else body_d,
+            "collided": collided, "collided_block": False, "min_distance": -0.01 if collided else body_d,
             "bodies_in_contact": ["block"] if collided else [],
             "body_min_distance": {"block": -0.01 if collided else body_d, "panda_hand": 0.05},
             "min_h_imposed": -0.2 if collided else 0.1, "negative_activations": int(collided),
@@ -127,6 +127,7 @@ def test_summary_counts_only_certified_scenes() -> None:
     s = summarize_variant(recs)
     assert (s["scenes"], s["errors"], s["avoidable"], s["not_certified"]) == (5, 1, 3, 1)
     assert (s["collision"]["k"], s["collision"]["n"]) == (1, 3)
+    assert s["collision_block"]["k"] == 1  # the body referee's block, not the first obstacle's flag
     assert (s["collision_not_certified"]["k"], s["collision_not_certified"]["n"]) == (1, 1)
     assert s["by_kind"]["moving"]["k"] == 1 and s["by_kind"]["static"]["n"] == 2
     assert s["bodies"]["block"]["runs_in_contact"] == 1 and s["bodies"]["block"]["min"] == -0.01

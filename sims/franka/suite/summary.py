@@ -4,7 +4,8 @@ Per variant (scenes that raised are counted apart; scenes the hold witness does 
 :mod:`sims.franka.suite.avoid`, are reported apart and never counted as a success or a failure):
 
 * ``collision``: some body touches some obstacle (the body referee, every URDF collision body and the
-  block); ``collision_block``: the block alone (the paper's body set); ``by_kind`` per scene kind;
+  block); ``collision_block``: the block alone (the paper's body set), by the same referee against every
+  obstacle; ``by_kind`` per scene kind;
 * ``bodies``: per body, the runs in which it touches and its minimum distance over the runs (min, p5,
   median) [m];
 * ``h``: runs with an activation starting at h < 0, runs with h < −1e-6 while imposed, the median and the
@@ -26,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from sims.franka.referee import BLOCK
 from sims.franka.suite.scenes import KINDS
 from sims.suite.summary import rate
 
@@ -63,7 +65,7 @@ def summarize_variant(recs: Sequence[dict[str, Any]]) -> dict[str, Any]:
         "step_us_median": _median([r["step_p50_us"] for r in av if r["step_p50_us"] is not None]),
         "scenes": len(recs), "errors": len(recs) - len(ok), "avoidable": len(av), "not_certified": len(un),
         "collision": coll,
-        "collision_block": rate(sum(r["collided_block"] for r in av), len(av)),
+        "collision_block": rate(sum(BLOCK in r["bodies_in_contact"] for r in av), len(av)),
         "collision_not_certified": rate(sum(r["collided"] for r in un), len(un)),
         "by_kind": {k: rate(sum(r["collided"] for r in av if r["kind"] == k),
                             sum(1 for r in av if r["kind"] == k)) for k in KINDS},
