@@ -108,7 +108,8 @@ def summarize(records: Sequence[dict[str, Any]], variants: Sequence[str]) -> dic
     return {v: summarize_variant([r for r in records if r["variant"] == v]) for v in variants}
 
 
-def _pct(r: dict[str, Any]) -> str:
+def rate_text(r: dict[str, Any]) -> str:
+    """A :func:`rate` as ``k/n = x % [lo, hi]`` (percent, one decimal), ``–`` for n = 0."""
     if not r["n"]:
         return "–"
     lo, hi = r["ci95"]
@@ -125,16 +126,16 @@ def markdown(summary: dict[str, Any], title: str = "Simulation 1 random-scene su
     rows: list[tuple[str, list[str]]] = [
         ("scenes (errors)", [f"{s['scenes']} ({s['errors']})" for s in summary.values()]),
         ("unavoidable (not counted)", [str(s["unavoidable"]) for s in summary.values()]),
-        ("**collision, avoidable scenes**", [f"**{_pct(s['collision'])}**" for s in summary.values()]),
-        ("collision, unavoidable scenes", [_pct(s["collision_unavoidable"]) for s in summary.values()]),
-        ("per obstacle", [_pct(s["per_obstacle"]) for s in summary.values()]),
+        ("**collision, avoidable scenes**", [f"**{rate_text(s['collision'])}**" for s in summary.values()]),
+        ("collision, unavoidable scenes", [rate_text(s["collision_unavoidable"]) for s in summary.values()]),
+        ("per obstacle", [rate_text(s["per_obstacle"]) for s in summary.values()]),
     ]
-    rows += [(f"{n} obstacle{'s' if n > 1 else ''}", [_pct(s["by_obstacles"][n]) for s in summary.values()])
-             for n in (1, 2, 3)]
-    rows += [(f"obstacle type {k}", [_pct(s["by_kind"][k]) for s in summary.values()]) for k in KINDS]
-    rows += [(f"scene, first met {k}", [_pct(s["by_first_kind"][k]) for s in summary.values()])
+    rows += [(f"{n} obstacle{'s' if n > 1 else ''}",
+              [rate_text(s["by_obstacles"][n]) for s in summary.values()]) for n in (1, 2, 3)]
+    rows += [(f"obstacle type {k}", [rate_text(s["by_kind"][k]) for s in summary.values()]) for k in KINDS]
+    rows += [(f"scene, first met {k}", [rate_text(s["by_first_kind"][k]) for s in summary.values()])
              for k in KINDS]
-    rows += [(f"obstacle motion {m}", [_pct(s["by_motion"][m]) for s in summary.values()])
+    rows += [(f"obstacle motion {m}", [rate_text(s["by_motion"][m]) for s in summary.values()])
              for m in ("constant", "arc")]
     rows += [
         ("runs with an activation at h < 0 (collided)",

@@ -31,13 +31,26 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
-from runtime.barriers.barrier import BodyGradient, CbfEvaluation, fast_record
+from runtime.barriers.barrier import Array, BodyGradient, CbfEvaluation, fast_record
 from runtime.barriers.baselines.circles import PolygonPair, bounding_circle, non_negative, state
 from runtime.errors import InvalidParameterError
 from runtime.geometry.distance2d import DistanceResult
 
 DEFAULT_SMOOTHING = 1e-3  # ε of |v|_ε [m/s]
 _ZERO1 = np.zeros(1)
+
+
+def cone_terms(p: Array, v: Array, r: float, eps: float) -> tuple[float, Array, Array, float]:
+    """(h, ∂h/∂p, ∂h/∂v, max(|p| − r, 0)) of the module docstring for p = p_B − p_A, v = v_B − v_A in any
+    dimension (the 2D barrier and its 3D form :mod:`runtime.barriers.baselines.collision_cone3d`)."""
+    pn2 = float(p @ p)
+    sv = math.sqrt(float(v @ v) + eps * eps)
+    vn = sv - eps  # |v|_ε
+    root = math.sqrt(pn2 - r * r) if pn2 > r * r else 0.0
+    h = float(p @ v) + vn * root
+    dp = v + (vn / root) * p if root > 0.0 else v.copy()
+    dv = p + (root / sv) * v
+    return h, dp, dv, max(math.sqrt(pn2) - r, 0.0)
 
 
 class CollisionConeCbf2D:
@@ -92,20 +105,12 @@ class CollisionConeCbf2D:
             Any input is NaN or inf.
         """
         pa, _, va, pb, _, vb, _ = state(pos_a, heading_a, vel_a, pos_b, heading_b, vel_b, heading_rate_b)
-        p, v = pb - pa, vb - va
-        eps, r = self.smoothing, self.radius
-        pn2 = float(p @ p)
-        sv = math.sqrt(float(v @ v) + eps * eps)
-        vn = sv - eps  # |v|_ε
-        root = math.sqrt(pn2 - r * r) if pn2 > r * r else 0.0
-        h = float(p @ v) + vn * root
-        dp = v + (vn / root) * p if root > 0.0 else v.copy()
-        dv = p + (root / sv) * v
+        h, dp, dv, d_min = cone_terms(pb - pa, vb - va, self.radius, self.smoothing)
         if not math.isfinite(h):
             raise InvalidParameterError("the state is too large: h is not finite", h=h)
         ga = fast_record(BodyGradient, {"position": -dp, "orientation": _ZERO1, "velocity": -dv})
         gb = fast_record(BodyGradient, {"position": dp, "orientation": _ZERO1, "velocity": dv})
         return fast_record(CbfEvaluation, {
-            "h": h, "alpha": h, "alpha0": 0.0, "alpha0_dot": 0.0, "d_min": max(math.sqrt(pn2) - r, 0.0),
+            "h": h, "alpha": h, "alpha0": 0.0, "alpha0_dot": 0.0, "d_min": d_min,
             "active": True, "grad_a": ga, "grad_b": gb, "timings": {}, "alpha0_dot_omega_a": 0.0,
             "omega_a": 0.0, "one_sided": ()})

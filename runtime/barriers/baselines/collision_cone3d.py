@@ -24,19 +24,13 @@ degree 1 through the acceleration; imposed at every step (``active`` always True
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
-import numpy as np
-
-from runtime.barriers.barrier import BodyGradient, CbfEvaluation, fast_record
+from runtime.barriers.barrier import CbfEvaluation
 from runtime.barriers.baselines.circles import non_negative
-from runtime.barriers.baselines.collision_cone import DEFAULT_SMOOTHING
-from runtime.barriers.baselines.distance_hocbf3d import vec3
+from runtime.barriers.baselines.collision_cone import DEFAULT_SMOOTHING, cone_terms
+from runtime.barriers.baselines.spheres import sphere_record, sphere_states
 from runtime.errors import InvalidParameterError
-
-_ZERO3 = np.zeros(3)
-_ZERO3.flags.writeable = False
 
 
 class CollisionConeCbf3D:
@@ -80,22 +74,6 @@ class CollisionConeCbf3D:
         NonFiniteInputError
             One is NaN or inf.
         """
-        pa, va, pb, vb = (vec3(n, x) for n, x in (("pos_a", pos_a), ("vel_a", vel_a), ("pos_b", pos_b),
-                                                  ("vel_b", vel_b)))
-        p, v = pb - pa, vb - va
-        eps, r = self.smoothing, self.radius
-        pn2 = float(p @ p)
-        sv = math.sqrt(float(v @ v) + eps * eps)
-        vn = sv - eps
-        root = math.sqrt(pn2 - r * r) if pn2 > r * r else 0.0
-        h = float(p @ v) + vn * root
-        if not math.isfinite(h):
-            raise InvalidParameterError("the state is too large: h is not finite", h=h)
-        dp = v + (vn / root) * p if root > 0.0 else v.copy()
-        dv = p + (root / sv) * v
-        ga = fast_record(BodyGradient, {"position": -dp, "orientation": _ZERO3, "velocity": -dv})
-        gb = fast_record(BodyGradient, {"position": dp, "orientation": _ZERO3, "velocity": dv})
-        return fast_record(CbfEvaluation, {
-            "h": h, "alpha": h, "alpha0": 0.0, "alpha0_dot": 0.0, "d_min": max(math.sqrt(pn2) - r, 0.0),
-            "active": True, "grad_a": ga, "grad_b": gb, "timings": {}, "alpha0_dot_omega_a": 0.0,
-            "omega_a": 0.0, "one_sided": ()})
+        pa, va, pb, vb = sphere_states(pos_a, vel_a, pos_b, vel_b)
+        h, dp, dv, d_min = cone_terms(pb - pa, vb - va, self.radius, self.smoothing)
+        return sphere_record(h, d_min, -dp, -dv)  # ∂h/∂p_A = −∂h/∂p, ∂h/∂v_A = −∂h/∂v

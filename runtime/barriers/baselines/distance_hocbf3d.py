@@ -27,34 +27,16 @@ step (no trigger): the record's ``active`` is always True, α = ψ, α0 = α̇0 
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
 
-from runtime.barriers.barrier import BodyGradient, CbfEvaluation, fast_record
+from runtime.barriers.barrier import CbfEvaluation
 from runtime.barriers.baselines.circles import non_negative
-from runtime.errors import InvalidParameterError, NonFiniteInputError
+from runtime.barriers.baselines.spheres import sphere_record, sphere_states
+from runtime.errors import InvalidParameterError
 
 _TINY = 1e-12  # |Δ| [m] below which the centres coincide: n is taken as +x and P as 0 (one-sided choice)
-_ZERO3 = np.zeros(3)
-_ZERO3.flags.writeable = False
-
-
-def vec3(name: str, v: Any) -> np.ndarray:
-    """``v`` as a finite float 3-vector; a typed error naming ``name`` otherwise."""
-    try:
-        raw = np.asarray(v)
-    except (TypeError, ValueError):  # ragged
-        raw = np.zeros(0)
-    if raw.dtype.kind not in "fiu" or raw.shape != (3,):
-        raise InvalidParameterError(f"{name} must be a 3-vector of real numbers", **{name: str(v)})
-    out = raw.astype(np.float64)
-    if not np.all(np.isfinite(out)):
-        raise NonFiniteInputError(f"{name} must be finite, got {out.tolist()}")
-    return out
-
-
 class DistanceHocbf3D:
     """ψ = ḣ + γ1 h of the bounding-sphere distance (module docstring), behind the 3D DP-CBF's
     ``evaluate`` interface.
@@ -95,21 +77,11 @@ class DistanceHocbf3D:
         NonFiniteInputError
             One is NaN or inf.
         """
-        pa, va, pb, vb = (vec3(n, v) for n, v in (("pos_a", pos_a), ("vel_a", vel_a), ("pos_b", pos_b),
-                                                   ("vel_b", vel_b)))
+        pa, va, pb, vb = sphere_states(pos_a, vel_a, pos_b, vel_b)
         d, dd = pa - pb, va - vb
         rho = float(np.linalg.norm(d))
         n = d / rho if rho > _TINY else np.array((1.0, 0.0, 0.0))
         hdot = float(n @ dd)
         h = rho - self.radius
-        psi = hdot + self.gamma1 * h
-        if not math.isfinite(psi):
-            raise InvalidParameterError("the state is too large: psi is not finite", psi=psi)
         pdd = (dd - n * hdot) / rho if rho > _TINY else np.zeros(3)
-        gp = pdd + self.gamma1 * n
-        ga = fast_record(BodyGradient, {"position": gp, "orientation": _ZERO3, "velocity": n})
-        gb = fast_record(BodyGradient, {"position": -gp, "orientation": _ZERO3, "velocity": -n})
-        return fast_record(CbfEvaluation, {
-            "h": psi, "alpha": psi, "alpha0": 0.0, "alpha0_dot": 0.0, "d_min": max(h, 0.0), "active": True,
-            "grad_a": ga, "grad_b": gb, "timings": {}, "alpha0_dot_omega_a": 0.0, "omega_a": 0.0,
-            "one_sided": ()})
+        return sphere_record(hdot + self.gamma1 * h, max(h, 0.0), pdd + self.gamma1 * n, n)

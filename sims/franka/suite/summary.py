@@ -29,7 +29,7 @@ import numpy as np
 
 from sims.franka.referee import BLOCK
 from sims.franka.suite.scenes import KINDS
-from sims.suite.summary import rate
+from sims.suite.summary import rate, rate_text
 
 H_IMPOSED_TOL = 1e-6  # issue 15: h ≥ −1e-6 whenever imposed
 DT = 1e-3  # [s] Simulation 2's control step (scenario.json), for the per-step QP fallback rate
@@ -100,13 +100,6 @@ def summarize(records: Sequence[dict[str, Any]], variants: Sequence[str]) -> dic
     return {v: summarize_variant([r for r in records if r["variant"] == v]) for v in variants}
 
 
-def _pct(r: dict[str, Any]) -> str:
-    if not r["n"]:
-        return "–"
-    lo, hi = r["ci95"]
-    return f"{r['k']}/{r['n']} = {100 * r['rate']:.1f} % [{100 * lo:.1f}, {100 * hi:.1f}]"
-
-
 def _cm(x: float | None) -> str:
     return "–" if x is None else f"{100 * x:+.2f}"
 
@@ -129,16 +122,16 @@ def markdown(summary: dict[str, Any], meta: dict[str, Any] | None = None) -> str
     for v, s in summary.items():
         h = s["h"] or {}
         lines.append(
-            f"| {v} | {s['scenes']} | {s['avoidable']} | {_pct(s['collision'])} | "
-            f"{_pct(s['collision_block'])} | "
-            f"{_pct(s['collision_not_certified'])} | {_cm(s['min_distance']['min'])} / "
+            f"| {v} | {s['scenes']} | {s['avoidable']} | {rate_text(s['collision'])} | "
+            f"{rate_text(s['collision_block'])} | "
+            f"{rate_text(s['collision_not_certified'])} | {_cm(s['min_distance']['min'])} / "
             f"{_cm(s['min_distance']['p5'])} / {_cm(s['min_distance']['median'])} | "
             f"{h.get('negative_activation_runs', '–')} | {h.get('negative_imposed_runs', '–')} | "
             f"{_num(s['relaxed_runs'], 'd')} | {_num(s['final_error_median'], '.1f', 100)} | "
             f"{_num(s['step_p50_median_us'], '.0f')} |")
     lines += ["", "By scene kind (any body touches, avoidable scenes):", "",
               "| variant | " + " | ".join(KINDS) + " |", "|" + "---|" * (len(KINDS) + 1)]
-    lines += [f"| {v} | " + " | ".join(_pct(s["by_kind"][k]) for k in KINDS) + " |"
+    lines += [f"| {v} | " + " | ".join(rate_text(s["by_kind"][k]) for k in KINDS) + " |"
               for v, s in summary.items()]
     bodies = sorted({b for s in summary.values() for b in s["bodies"]})
     lines += ["", "Per body: runs in contact, and min / p5 / median of the runs' minimum distance [cm]:", "",
@@ -169,7 +162,7 @@ def write_summary(records: Sequence[dict[str, Any]], variants: Sequence[str], ou
     if any(p["scenes"] != v["scenes"] for p, v in zip(paired.values(), s.values(), strict=True)):
         text += (f"\nOn the {len(common)} seeds every variant ran (a paired comparison; any body touches, "
                  "avoidable scenes):\n\n| variant | collision | not certified: collision |\n|---|---|---|\n")
-        text += "".join(f"| {v} | {_pct(p['collision'])} | {_pct(p['collision_not_certified'])} |\n"
+        text += "".join(f"| {v} | {rate_text(p['collision'])} | {rate_text(p['collision_not_certified'])} |\n"
                         for v, p in paired.items())
     md.write_text(text + "\n![closest approach per variant](min_distance.png)\n")
     return [js, md, write_figure(records, variants, out)]
