@@ -22,7 +22,7 @@ import numpy as np
 from runtime.errors import InvalidParameterError
 from sims.eval.noise import LEVELS
 from sims.eval.run import STEP_BINS
-from sims.suite.summary import rate
+from sims.suite.summary import rate, rate_text
 
 _CENTRES = np.sqrt(STEP_BINS[:-1] * STEP_BINS[1:]) * 1e6  # geometric bin centres [µs]
 
@@ -178,10 +178,7 @@ def markdown(report: dict[str, Any], figures: Sequence[str] = ()) -> str:
               "| method | collision | not certified | min dist p5 [m] | tracking RMS [m] | QP fallback steps "
               "| step µs median |", "|---|---|---|---|---|---|---|"]
     for m, s in fr["methods"].items():
-        c = s["collision"]
-        lo, hi = c["ci95"]
-        pct = "–" if not c["n"] else \
-            f"{c['k']}/{c['n']} = {100 * c['rate']:.1f} % [{100 * lo:.0f}, {100 * hi:.0f}]"
+        pct = rate_text(s["collision"])
         fb = "–" if s["qp_fallback_rate"] is None else f"{100 * s['qp_fallback_rate']:.2f} %"
         lines.append(f"| {m} | {pct} | {s['unavoidable']} | {_f(s['min_distance_p5'])} | "
                      f"{_f(s['tracking_rms'])} | {fb} | {_f(s['step_us_median'], '.0f')} |")

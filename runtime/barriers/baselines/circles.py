@@ -77,6 +77,14 @@ def covering_circles(vertices: Array, n: int) -> CircleCover:
     return CircleCover(offsets, float(math.hypot(0.5 * w, 0.5 * (y1 - y0))))
 
 
+def positive(name: str, x: Any) -> float:
+    """A finite real > 0 (``InvalidParameterError`` naming ``name`` otherwise)."""
+    v = non_negative(name, x)
+    if v <= 0.0:
+        raise InvalidParameterError(f"{name} must be > 0", **{name: x})
+    return v
+
+
 def non_negative(name: str, x: Any) -> float:
     """A finite real ≥ 0 (``InvalidParameterError`` naming ``name`` otherwise)."""
     if isinstance(x, bool) or not isinstance(x, (int, float, np.floating, np.integer)):

@@ -32,7 +32,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from runtime.barriers.barrier import Array, BodyGradient, CbfEvaluation, fast_record
-from runtime.barriers.baselines.circles import PolygonPair, bounding_circle, non_negative, state
+from runtime.barriers.baselines.circles import PolygonPair, bounding_circle, non_negative, positive, state
 from runtime.errors import InvalidParameterError
 from runtime.geometry.distance2d import DistanceResult
 
@@ -78,10 +78,7 @@ class CollisionConeCbf2D:
                  smoothing: float = DEFAULT_SMOOTHING) -> None:
         self.polygons = PolygonPair(shape_a, shape_b)
         self.margin = non_negative("margin", margin)
-        eps = non_negative("smoothing", smoothing)
-        if eps <= 0.0:
-            raise InvalidParameterError("smoothing must be > 0", smoothing=smoothing)
-        self.smoothing = eps
+        self.smoothing = positive("smoothing", smoothing)
         ra, rb = bounding_circle(self.polygons.shape_a), bounding_circle(self.polygons.shape_b)
         self.radius = ra.radius + rb.radius + self.margin
 

@@ -27,10 +27,9 @@ from __future__ import annotations
 from typing import Any
 
 from runtime.barriers.barrier import CbfEvaluation
-from runtime.barriers.baselines.circles import non_negative
+from runtime.barriers.baselines.circles import non_negative, positive
 from runtime.barriers.baselines.collision_cone import DEFAULT_SMOOTHING, cone_terms
-from runtime.barriers.baselines.spheres import sphere_record, sphere_states
-from runtime.errors import InvalidParameterError
+from runtime.barriers.baselines.spheres import sphere_radius, sphere_record, sphere_states
 
 
 class CollisionConeCbf3D:
@@ -53,13 +52,9 @@ class CollisionConeCbf3D:
 
     def __init__(self, radius_a: float, radius_b: float, *, margin: float = 0.0,
                  smoothing: float = DEFAULT_SMOOTHING) -> None:
-        ra, rb = non_negative("radius_a", radius_a), non_negative("radius_b", radius_b)
         self.margin = non_negative("margin", margin)
-        eps = non_negative("smoothing", smoothing)
-        if eps <= 0.0:
-            raise InvalidParameterError("smoothing must be > 0", smoothing=smoothing)
-        self.smoothing = eps
-        self.radius = ra + rb + self.margin
+        self.smoothing = positive("smoothing", smoothing)
+        self.radius = sphere_radius(radius_a, radius_b, self.margin)
 
     def evaluate(self, pos_a: Any, rot_a: Any, vel_a: Any, pos_b: Any, rot_b: Any, vel_b: Any,
                  *, omega_a: Any = None) -> CbfEvaluation:

@@ -44,6 +44,7 @@ from runtime.barriers.baselines.circles import (
     bounding_circle,
     covering_circles,
     non_negative,
+    positive,
     state,
 )
 from runtime.errors import InvalidParameterError
@@ -77,10 +78,7 @@ class DistanceHocbf2D:
     def __init__(self, shape_a: ArrayLike, shape_b: ArrayLike, gamma1: float = 1.0, *, circles: int = 1,
                  margin: float = 0.0) -> None:
         self.polygons = PolygonPair(shape_a, shape_b)
-        g = non_negative("gamma1", gamma1)
-        if g <= 0.0:
-            raise InvalidParameterError("gamma1 must be > 0", gamma1=gamma1)
-        self.gamma1, self.margin = g, non_negative("margin", margin)
+        self.gamma1, self.margin = positive("gamma1", gamma1), non_negative("margin", margin)
         self.cover_a = bounding_circle(self.polygons.shape_a)
         self.cover_b = covering_circles(self.polygons.shape_b, circles)
         self._r = self.cover_a.radius + self.cover_b.radius + self.margin

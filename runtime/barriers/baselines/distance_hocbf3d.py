@@ -32,11 +32,12 @@ from typing import Any
 import numpy as np
 
 from runtime.barriers.barrier import CbfEvaluation
-from runtime.barriers.baselines.circles import non_negative
-from runtime.barriers.baselines.spheres import sphere_record, sphere_states
-from runtime.errors import InvalidParameterError
+from runtime.barriers.baselines.circles import non_negative, positive
+from runtime.barriers.baselines.spheres import sphere_radius, sphere_record, sphere_states
 
 _TINY = 1e-12  # |Δ| [m] below which the centres coincide: n is taken as +x and P as 0 (one-sided choice)
+
+
 class DistanceHocbf3D:
     """ψ = ḣ + γ1 h of the bounding-sphere distance (module docstring), behind the 3D DP-CBF's
     ``evaluate`` interface.
@@ -57,12 +58,8 @@ class DistanceHocbf3D:
     """
 
     def __init__(self, radius_a: float, radius_b: float, gamma1: float = 5.0, *, margin: float = 0.0) -> None:
-        ra, rb = non_negative("radius_a", radius_a), non_negative("radius_b", radius_b)
-        g = non_negative("gamma1", gamma1)
-        if g <= 0.0:
-            raise InvalidParameterError("gamma1 must be > 0", gamma1=gamma1)
-        self.gamma1, self.margin = g, non_negative("margin", margin)
-        self.radius = ra + rb + self.margin  # r_A + r_B + m
+        self.gamma1, self.margin = positive("gamma1", gamma1), non_negative("margin", margin)
+        self.radius = sphere_radius(radius_a, radius_b, self.margin)
 
     def evaluate(self, pos_a: Any, rot_a: Any, vel_a: Any, pos_b: Any, rot_b: Any, vel_b: Any,
                  *, omega_a: Any = None) -> CbfEvaluation:

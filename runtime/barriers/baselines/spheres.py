@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from runtime.barriers.barrier import Array, BodyGradient, CbfEvaluation, fast_record
+from runtime.barriers.baselines.circles import non_negative
 from runtime.errors import InvalidParameterError, NonFiniteInputError
 
 _ZERO3 = np.zeros(3)
@@ -38,6 +39,11 @@ def vec3(name: str, v: Any) -> Array:
     if not np.all(np.isfinite(out)):
         raise NonFiniteInputError(f"{name} must be finite, got {out.tolist()}")
     return out
+
+
+def sphere_radius(radius_a: Any, radius_b: Any, margin: float) -> float:
+    """r_A + r_B + m [m], the radii checked finite and ≥ 0 (``InvalidParameterError`` otherwise)."""
+    return non_negative("radius_a", radius_a) + non_negative("radius_b", radius_b) + margin
 
 
 def sphere_states(pos_a: Any, vel_a: Any, pos_b: Any, vel_b: Any) -> tuple[Array, Array, Array, Array]:
