@@ -20,16 +20,6 @@ from pathlib import Path
 from typing import Any
 
 
-def _subset(text: str) -> dict[str, int]:
-    out: dict[str, int] = {}
-    for item in filter(None, text.split(",")):
-        name, _, n = item.partition("=")
-        if not n.isdigit():
-            raise argparse.ArgumentTypeError(f"--subset: expected NAME=COUNT, got {item!r}")
-        out[name] = int(n)
-    return out
-
-
 def _variant(text: str) -> tuple[str, dict[str, Any]]:
     name, _, body = text.partition("=")
     try:
@@ -41,23 +31,15 @@ def _variant(text: str) -> tuple[str, dict[str, Any]]:
     return name, overrides
 
 
-def _read(path: Path) -> list[dict[str, Any]]:
-    """The records of a ``records.jsonl`` file (the last one wins for a repeated (seed, variant))."""
-    recs: dict[tuple[int, str], dict[str, Any]] = {}
-    for line in path.read_text().splitlines():
-        if line.strip():
-            r = json.loads(line)
-            recs[(r["seed"], r["variant"])] = r
-    return list(recs.values())
-
-
 def main(argv: list[str] | None = None) -> int:
+    from sims.suite.runner import parse_subset, read_records
+
     p = argparse.ArgumentParser(prog="python -m sims.suite", description=__doc__.split("\n\n")[1])
     p.add_argument("--seeds", type=int, default=1000, help="number of seeds")
     p.add_argument("--first-seed", type=int, default=0, help="first seed")
     p.add_argument("--variants", default="paper,latched,latched_gk,nocbf",
                    help="comma-separated variant names")
-    p.add_argument("--subset", type=_subset, default={"nocbf": 200},
+    p.add_argument("--subset", type=parse_subset, default={"nocbf": 200},
                    help="NAME=COUNT,...: run a variant on the first COUNT seeds only (default nocbf=200)")
     p.add_argument("--variant", type=_variant, action="append", default=[], metavar="NAME=JSON",
                    help="define a variant by the scenario keys it overrides, e.g. "
@@ -85,7 +67,7 @@ def main(argv: list[str] | None = None) -> int:
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
     args.out.mkdir(parents=True, exist_ok=True)
     path = args.out / "records.jsonl"
-    old = _read(path) if (args.resume or args.summary_only) and path.exists() else []
+    old = read_records(path) if (args.resume or args.summary_only) and path.exists() else []
     done = {(r["seed"], r["variant"]) for r in old if r.get("error") is None}
     t0 = time.perf_counter()
     if not args.summary_only:
@@ -99,7 +81,7 @@ def main(argv: list[str] | None = None) -> int:
                       scheduler=args.scheduler, skip=done, sink=sink)
     wall = time.perf_counter() - t0
     wanted = set(seeds)
-    recs = [r for r in _read(path) if r["seed"] in wanted and r["variant"] in names]
+    recs = [r for r in read_records(path) if r["seed"] in wanted and r["variant"] in names]
     summary = summarize(recs, names)
     meta = {"seeds": [seeds[0], seeds[-1]], "variants": names, "subset": args.subset,
             "workers": args.workers, "wall_time_s": wall}

@@ -18,6 +18,7 @@ with one thread each.
 
 from __future__ import annotations
 
+import argparse
 import json
 import sys
 import time
@@ -186,6 +187,28 @@ def _run_dask(tasks: list[tuple[int, list[Variant]]], workers: int, scene_dir: s
         client.close()  # type: ignore[no-untyped-call]
         if cluster is not None:
             cluster.close()
+
+
+def parse_subset(text: str) -> dict[str, int]:
+    """``"nocbf=200,paper=40"`` → ``{"nocbf": 200, "paper": 40}`` (the ``subset`` of :func:`run_suite`);
+    ``argparse.ArgumentTypeError`` for an item that is not NAME=COUNT."""
+    out: dict[str, int] = {}
+    for item in filter(None, text.split(",")):
+        name, _, n = item.partition("=")
+        if not n.isdigit():
+            raise argparse.ArgumentTypeError(f"--subset: expected NAME=COUNT, got {item!r}")
+        out[name] = int(n)
+    return out
+
+
+def read_records(path: Path) -> list[dict[str, Any]]:
+    """The records of a ``records.jsonl`` file (the last one wins for a repeated (seed, variant))."""
+    recs: dict[tuple[int, str], dict[str, Any]] = {}
+    for line in path.read_text().splitlines():
+        if line.strip():
+            r = json.loads(line)
+            recs[(r["seed"], r["variant"])] = r
+    return list(recs.values())
 
 
 class Progress:

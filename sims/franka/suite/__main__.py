@@ -30,15 +30,9 @@ def parse_seeds(text: str) -> list[int]:
     return out
 
 
-def _read(path: Path) -> list[dict[str, Any]]:
-    if not path.exists():
-        return []
-    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
-
-
 def main(argv: list[str] | None = None) -> int:
     from sims.franka.suite.task import run_seed, variants
-    from sims.suite.runner import Progress, run_suite
+    from sims.suite.runner import Progress, parse_subset, read_records, run_suite
 
     known = variants()
     p = argparse.ArgumentParser(prog="python -m sims.franka.suite", description=__doc__.split("\n\n")[1])
@@ -56,7 +50,7 @@ def main(argv: list[str] | None = None) -> int:
 
     path = args.out / "records.jsonl"
     if args.report_only:
-        recs = _read(path)
+        recs = read_records(path) if path.exists() else []
         if not recs:
             p.error(f"--report-only: {path} has no records")
         from sims.franka.suite.summary import write_summary
@@ -69,15 +63,15 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     try:
         seeds = parse_seeds(args.seeds)
-        subset = {k: int(n) for k, _, n in (s.partition("=") for s in args.subset)}
-    except ValueError as e:
+        subset = parse_subset(",".join(args.subset))
+    except (ValueError, argparse.ArgumentTypeError) as e:
         p.error(str(e))
     if args.workers < 0:
         p.error(f"--workers must be >= 0, got {args.workers}")
     if args.duration is not None and not args.duration > 0:
         p.error(f"--duration must be > 0, got {args.duration}")
     args.out.mkdir(parents=True, exist_ok=True)
-    kept = [r for r in _read(path) if "error" not in r] if args.resume else []
+    kept = [r for r in read_records(path) if "error" not in r] if args.resume and path.exists() else []
     path.write_text("".join(json.dumps(r) + "\n" for r in kept))
     t0 = time.perf_counter()
 
