@@ -4,15 +4,21 @@ Noise levels (names as in the report):
 
 * ``"0"``: none;
 * ``"0.05"``, ``"0.1"``, ``"0.2"``: Gaussian noise on the relative velocity, σ = that fraction of the
-  relative speed: v_rel' = v_rel + σ |v_rel| ξ with ξ ~ N(0, I₂) drawn afresh at every step;
+  relative speed: v_rel' = v_rel + σ |v_rel| ξ with ξ ~ N(0, I_d) drawn afresh at every step (d = 2 for
+  Simulation 1, 3 for Simulation 2);
 * ``"bias0.2"``: a constant bias, the closing speed underestimated by 20 %: v_rel' = (1 − 0.2) v_rel.
 
 The perturbation is what the controller *perceives* of each obstacle's velocity
-(:data:`sims.mobile.simulate.Perception`: v_B' = v_A + v_rel'), drawn once per step and obstacle and
-used by everything that reads it: the barrier's value, gradient and trigger, and the certified backup's
-prediction (:mod:`sims.mobile.gatekeeper`). The obstacle's true state rates (the drift of B in L_f h,
-eq. 40), the plant and the referee do not see it. Seeded per (scene seed, obstacle, level): reproducible
-and independent across obstacles.
+(:data:`sims.mobile.simulate.Perception`: v_B' = v_A + v_rel'), drawn once per step and obstacle (in
+Simulation 2 once per step and body–obstacle pair, v_A being that body's velocity:
+:data:`sims.franka.controller.Perception`) and used by everything that reads it: the barrier's value,
+gradient and trigger, and the certified backup's prediction (:mod:`sims.mobile.gatekeeper`). The
+obstacle's true state rates (the drift of B in L_f h, eq. 40), the plant and the referee do not see it.
+Seeded per (scene seed, obstacle or pair, level): reproducible and independent across obstacles.
+
+A bias only scales v_rel, and the DP-CBF's h depends on v_rel through its direction alone (the projection
+of eqs. 33–35): it changes the barrier's velocity gradient (∝ 1/|v_rel|), hence L_g h, and a trigger's
+speed threshold, not h itself.
 """
 
 from __future__ import annotations
@@ -55,14 +61,16 @@ class VelocityNoise:
         self._rngs: dict[int, np.random.Generator] = {}
 
     def __call__(self, j: int, vel_a: Any, vel_b: Any) -> np.ndarray:
-        """The velocity of obstacle j [m/s] as perceived, from A's and B's true velocities (W frame)."""
+        """The velocity of obstacle j [m/s] as perceived, from A's and B's true velocities (W frame; 2- or
+        3-vectors: ``j`` is the pair index in Simulation 2)."""
         va, vb = np.asarray(vel_a, dtype=float), np.asarray(vel_b, dtype=float)
         rel = (1.0 - self.bias) * (vb - va)
         if self.sigma > 0.0:
             rng = self._rngs.get(j)
             if rng is None:
                 rng = self._rngs[j] = np.random.default_rng([*self.seed, j])
-            rel = rel + self.sigma * float(np.hypot(*rel)) * rng.standard_normal(2)
+            speed = float(np.hypot(*rel)) if rel.size == 2 else float(np.linalg.norm(rel))
+            rel = rel + self.sigma * speed * rng.standard_normal(rel.size)
         out: np.ndarray = va + rel
         return out
 

@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -112,6 +113,10 @@ class ControlStep:
     total_time: float
 
 
+#: What pair p's barrier perceives of its obstacle's velocity [m/s] given the body's and the obstacle's true
+#: velocities (W frame); None = the truth (sims.eval.noise.VelocityNoise has this signature).
+Perception = Callable[[int, Array, Array], Array]
+
 _SKIPPED = PairRow(math.inf, math.inf, 0.0, math.inf, False, False, 0.0, np.zeros(6))
 
 
@@ -125,10 +130,16 @@ class Controller:
         The generated Franka terms.
     use_cbf : bool
         Apply the CBF-QP; otherwise τ* = τ (the barriers are still evaluated, for the logs).
+    perception : Perception, optional
+        The obstacle velocity each pair's barrier sees (velocity noise of issue 11, :mod:`sims.eval.noise`);
+        default the true one. The QP's obstacle drift (its actual rates), the plant and the referee keep
+        the truth.
     """
 
-    def __init__(self, sc: Scenario, model: FrankaModel, use_cbf: bool = True) -> None:
+    def __init__(self, sc: Scenario, model: FrankaModel, use_cbf: bool = True,
+                 perception: Perception | None = None) -> None:
         self.sc, self.model, self.use_cbf = sc, model, use_cbf
+        self.perception = perception
         self.arm = ArmBodies(sc.arm.body_names, sc.block.size)
         self.obstacles = [Obstacle(o.name, ConvexPolytope.box(*o.size), o) for o in sc.obstacle_list]
         self._obs_radius = [float(0.5 * np.linalg.norm(o.size)) for o in sc.obstacle_list]
@@ -206,8 +217,8 @@ class Controller:
         for p in cand:
             i, j = self.pair_index[p]
             k, o = kin[i], obs[j]
-            ev = self.barriers[p].evaluate(k.pos, k.rot, k.vel, o.position, np.eye(3), o.velocity,
-                                           omega_a=k.omega)
+            v_o = o.velocity if self.perception is None else self.perception(p, k.vel, o.velocity)
+            ev = self.barriers[p].evaluate(k.pos, k.rot, k.vel, o.position, np.eye(3), v_o, omega_a=k.omega)
             evs[p] = (ev, self.barriers[p].latched_only)
         t2 = time.perf_counter()
         rows = [_SKIPPED] * len(self.pairs)

@@ -19,7 +19,7 @@ import numpy as np
 
 from runtime.barriers.barrier import Array
 from runtime.robots.franka import FrankaModel
-from sims.franka.controller import Controller
+from sims.franka.controller import Controller, Perception
 from sims.franka.referee import BodyDistances, BodyReferee
 from sims.franka.reference import JointReference, joint_reference
 from sims.franka.scenario import Scenario
@@ -100,13 +100,16 @@ class SimResult:
 
 def simulate(sc: Scenario, *, use_cbf: bool = True, model: FrankaModel | None = None,
              reference: JointReference | None = None,
-             progress: Callable[[int, int], None] | None = None) -> SimResult:
-    """Run the scenario (module docstring); ``reference`` may be reused across runs of one scenario."""
+             progress: Callable[[int, int], None] | None = None,
+             perception: Perception | None = None) -> SimResult:
+    """Run the scenario (module docstring); ``reference`` may be reused across runs of one scenario.
+    ``perception``: the obstacle velocities the barriers see (:data:`sims.franka.controller.Perception`;
+    default the true ones)."""
     wall0 = time.perf_counter()
     model = model or FrankaModel()
     ref = reference or joint_reference(sc, model)
     n, dt = sc.steps, sc.dt
-    ctrl = Controller(sc, model, use_cbf=use_cbf)
+    ctrl = Controller(sc, model, use_cbf=use_cbf, perception=perception)
     npair = len(ctrl.pairs)
     plant = PandaPlant(sc.q0)
     obstacles = sc.obstacle_list

@@ -1,11 +1,14 @@
 """``python -m sims.franka.suite --seeds 0-119 --out DIR [--variants shipped nocbf paper]
-[--subset paper=40] [--workers 2 | --scheduler ADDRESS] [--duration S] [--resume] [--report-only]``.
+[--noise 0.1 0.2] [--subset paper=40] [--workers 2 | --scheduler ADDRESS] [--duration S] [--resume]
+[--report-only]``.
 
 Runs the Simulation 2 suite (:mod:`sims.franka.suite`) on Dask and writes into DIR: ``records.jsonl``
 (one record per seed and variant, appended as seeds finish), ``summary.json`` and ``summary.md``
 (:mod:`sims.franka.suite.summary`), ``meta.json`` (seeds, variants, wall time [s], workers) and the
 scenes' scenario files under ``scenes/``. ``--resume`` keeps DIR's successful records and runs only what
-is missing; ``--report-only`` rewrites the summary from DIR's records.
+is missing; ``--report-only`` rewrites the summary from DIR's records. ``--noise`` adds, for every CBF
+variant chosen, the variant ``VARIANT@LEVEL`` whose barriers see that velocity noise (issue 11 item 3,
+:mod:`sims.eval.noise`); ``--subset`` takes those names too.
 """
 
 from __future__ import annotations
@@ -31,7 +34,9 @@ def parse_seeds(text: str) -> list[int]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from sims.franka.suite.task import run_seed, variants
+    from runtime.errors import InvalidParameterError
+    from sims.eval.noise import LEVELS
+    from sims.franka.suite.task import run_seed, variants, with_noise
     from sims.suite.runner import Progress, parse_subset, read_records, run_suite
 
     known = variants()
@@ -39,6 +44,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", type=Path, required=True, help="output folder")
     p.add_argument("--seeds", default="0-119", help="seeds, e.g. 0-119 or 1,4,9 (default 0-119)")
     p.add_argument("--variants", nargs="+", choices=sorted(known), default=["shipped", "nocbf"])
+    p.add_argument("--noise", nargs="*", default=[], choices=[n for n in LEVELS if n != "0"],
+                   help="velocity-noise levels: adds VARIANT@LEVEL for every CBF variant chosen")
     p.add_argument("--subset", nargs="*", default=[], metavar="VARIANT=N",
                    help="run VARIANT on the first N seeds only")
     p.add_argument("--workers", type=int, default=2, help="Dask worker processes (0: in this process)")
@@ -80,6 +87,10 @@ def main(argv: list[str] | None = None) -> int:
             fh.writelines(json.dumps(r) + "\n" for r in batch)
 
     chosen = [known[v] for v in args.variants]
+    try:
+        chosen += [with_noise(v, n) for n in args.noise for v in chosen if v.use_cbf]
+    except InvalidParameterError as e:
+        p.error(str(e))
     new = run_suite(seeds, chosen, workers=args.workers, subset=subset, scene_dir=args.out / "scenes",
                     progress=Progress(every=5), scheduler=args.scheduler, sink=sink,
                     skip={(r["seed"], r["variant"]) for r in kept},
@@ -89,7 +100,7 @@ def main(argv: list[str] | None = None) -> int:
     meta_path = args.out / "meta.json"
     prev = json.loads(meta_path.read_text()) if args.resume and meta_path.exists() else {}
     # a resumed run adds to the earlier one: its variants, subsets and wall time are kept
-    names = list(dict.fromkeys([*prev.get("variants", []), *args.variants]))
+    names = list(dict.fromkeys([*prev.get("variants", []), *(v.name for v in chosen)]))
     order = {v: i for i, v in enumerate(names)}
     path.write_text("".join(json.dumps(r) + "\n" for r in sorted(
         recs, key=lambda r: (r["seed"], order.get(r["variant"], len(order))))))

@@ -10,7 +10,9 @@ after the scene's own keys, and whether the CBF is on):
   (``barrier.kind``, :mod:`runtime.barriers.baselines.distance_hocbf3d`; γ1 = 5 /s, the QP's γ = 5 /s);
 * ``c3bf``: baseline (b), the collision-cone CBF on the same bounding spheres
   (:mod:`runtime.barriers.baselines.collision_cone3d`);
-* ``nocbf``: the nominal controller (backstepping, eq. 43) without barriers.
+* ``nocbf``: the nominal controller (backstepping, eq. 43) without barriers;
+* ``VARIANT@LEVEL`` (:func:`with_noise`): a CBF variant whose barriers see velocity noise of a level of
+  :mod:`sims.eval.noise` (issue 11 item 3), drawn per step and body–obstacle pair.
 
 :func:`run_seed` is the ``task`` of :func:`sims.suite.runner.run_suite` (Dask-importable, module level);
 a run that raises is recorded with its error and never stops the suite.
@@ -21,9 +23,12 @@ from __future__ import annotations
 import json
 import traceback
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from runtime.errors import InvalidParameterError
+from sims.eval.noise import level as noise_level
 from sims.franka.scenario import DEFAULT_SCENARIO
 from sims.suite.runner import Variant
 
@@ -41,6 +46,28 @@ def variants() -> dict[str, Variant]:
             "nocbf": Variant("nocbf", use_cbf=False)}
 
 
+@dataclass(frozen=True)
+class NoisyVariant(Variant):
+    """A variant whose barriers see velocity noise of level ``noise`` (a :data:`sims.eval.noise.LEVELS`
+    name); ``name`` is ``VARIANT@LEVEL``."""
+
+    noise: str = "0"
+
+
+def with_noise(v: Variant, noise: str) -> Variant:
+    """``v`` with its barriers seeing the velocity noise ``noise`` (``v`` itself for ``"0"``).
+
+    Raises
+    ------
+    InvalidParameterError
+        An unknown level, or ``v`` has no barrier (``use_cbf`` False): there is nothing to perturb.
+    """
+    noise_level(noise)
+    if not v.use_cbf:
+        raise InvalidParameterError("velocity noise needs a CBF variant", variant=v.name, noise=noise)
+    return v if noise == "0" else NoisyVariant(f"{v.name}@{noise}", v.overrides, v.use_cbf, noise=noise)
+
+
 def _error(seed: int, variant: str, e: BaseException, scene: dict[str, Any] | None) -> dict[str, Any]:
     return {"seed": seed, "variant": variant, **(scene or {}),
             "error": "".join(traceback.format_exception_only(type(e), e)).strip()}
@@ -54,6 +81,7 @@ def run_seed(seed: int, variant_list: Sequence[Variant], scene_dir: str | None =
     scenario file there (``seed_NNNNN.json``, runnable by ``python -m sims.franka --scenario``)."""
     from runtime.robots.franka import FrankaModel
     from sims.config import build, merge, read_scenario
+    from sims.eval.noise import perception
     from sims.franka.metrics import compute_metrics, run_record
     from sims.franka.reference import shared_joint_reference
     from sims.franka.scenario import Scenario
@@ -80,8 +108,9 @@ def run_seed(seed: int, variant_list: Sequence[Variant], scene_dir: str | None =
     for v in variant_list:
         try:
             sc = build(Scenario, merge(data, v.overrides), file=f"<suite seed {seed} {v.name}>")
-            r = simulate(sc, use_cbf=v.use_cbf, model=model, reference=shared_joint_reference(sc, model))
-            out.append({"seed": seed, "variant": v.name, **scene_info,
+            r = simulate(sc, use_cbf=v.use_cbf, model=model, reference=shared_joint_reference(sc, model),
+                         perception=perception(getattr(v, "noise", "0"), seed))
+            out.append({"seed": seed, "variant": v.name, "noise": getattr(v, "noise", "0"), **scene_info,
                         **run_record(sc, compute_metrics(sc, r, f"suite seed {seed}"))})
         except Exception as e:  # noqa: BLE001 - recorded, the other variants still run
             out.append(_error(seed, v.name, e, scene_info))
