@@ -19,7 +19,10 @@ Conventions (world frame W, SI units; x_rel = r_B − r_A, v_rel = v_B − v_A a
 * ``gradients="always"``: ∂α/∂x whenever |v_rel| ≥ v_floor, also where eq. 36 is off (for a latch).
 * Timings (``record_timings``): seconds, keys ``c`` (the native call), ``distance`` (the distance oracle,
   α0 and α̇0, when it runs outside the C call) and ``total`` (the whole ``evaluate``).
-* Threads: one object may be shared; a per-object lock serialises its buffers and the C call.
+* Threads: one object may be shared. The 3D barrier serialises its buffers, its warm start and the C call
+  with a per-object lock; the 2D barrier (no state between calls) takes a buffer set from a per-object
+  pool with an atomic ``list.pop`` and gives it back, and a call that finds the pool empty runs on a set of
+  its own.
 """
 
 from __future__ import annotations
@@ -87,8 +90,12 @@ class ProjectionBarrier:
         """The evaluation record; ``grad`` (both bodies' ∂α/∂(position, orientation, velocity)) is owned by
         it and viewed, not copied. Built without ``__init__`` (:func:`runtime.barriers.barrier.fast_record`,
         inlined: three records per obstacle and step)."""
-        ga, gb = self._body_gradients(grad)
-        ev = _new(CbfEvaluation)
+        pa, oa, va, pb, ob, vb = self._slices
+        ga, gb, ev = _new(BodyGradient), _new(BodyGradient), _new(CbfEvaluation)
+        d = ga.__dict__  # item stores: cheaper than update(**fields) for three fields
+        d["position"], d["orientation"], d["velocity"] = grad[pa], grad[oa], grad[va]
+        d = gb.__dict__
+        d["position"], d["orientation"], d["velocity"] = grad[pb], grad[ob], grad[vb]
         ev.__dict__.update(h=alpha - alpha0, alpha=alpha, alpha0=alpha0, alpha0_dot=alpha0_dot, d_min=d_min,
                            active=active, grad_a=ga, grad_b=gb, timings=timings, alpha0_dot_omega_a=0.0,
                            omega_a=0.0, one_sided=())

@@ -28,6 +28,7 @@ Documented choices
 
 from __future__ import annotations
 
+import ctypes as C
 import math
 import time
 from typing import Any
@@ -48,23 +49,10 @@ from runtime.native.artifacts import library_arg
 from runtime.solver.inputs import real_array
 
 DEFAULT_SMOOTHING = 1.0e-3  # m
-# Inputs that need no string check (the common per-step case): float64 arrays and real scalars.
-_NDARRAY, _FLOAT64 = np.ndarray, np.dtype(np.float64)
-_REAL = frozenset({float, int, np.float64})
-_STATE_NAMES = (
-    "pos_a",
-    "pos_a",
-    "heading_a",
-    "vel_a",
-    "vel_a",
-    "heading_rate_a",
-    "pos_b",
-    "pos_b",
-    "heading_b",
-    "vel_b",
-    "vel_b",
-    "heading_rate_b",
-)
+#: The dp2d state (dp2d.h): 12 C doubles, written through ctypes (each entry converted by PyFloat_AsDouble).
+_State = C.c_double * 12
+#: Per-call buffers: (state, struct address, out head, out gradients, out, state as NumPy, struct).
+_Slot = tuple[Any, int, Any, Any, Any, Any, Any]
 
 
 class DirectionalProjectionCbf2D(ProjectionBarrier):
@@ -135,10 +123,6 @@ class DirectionalProjectionCbf2D(ProjectionBarrier):
         self._vb = pad_vertices(self.shape_b, k).ravel()
         self._ma = (np.arange(k) < self.shape_a.shape[0]).astype(float)  # 1 real vertex, 0 padding
         self._mb = (np.arange(k) < self.shape_b.shape[0]).astype(float)
-        self._x = np.zeros(12)  # p_A, θ_A, v_A, ω_A, p_B, θ_B, v_B, ω_B (dp2d.h)
-        self._out = np.zeros(DP2D_OUT_SIZE)
-        # h … active, overlap, |v_rel| (contract order: one tolist per call); both gradients
-        self._out_head, self._out_grad = self._out[:DP2D_OUT_SPEED + 1], self._out[DP2D_OUT_GRAD:]
         self._cfn, self._cptr = self._driver.bound_call()  # the per-call path calls ctypes directly
         sched, a = self.alpha0, self._driver.args
         a.va, a.vb, a.ma, a.mb = (
@@ -147,7 +131,6 @@ class DirectionalProjectionCbf2D(ProjectionBarrier):
             self._ma.ctypes.data,
             self._mb.ctypes.data,
         )
-        a.state, a.out = self._x.ctypes.data, self._out.ctypes.data
         a.v_floor, a.eps, a.fd_step = self.v_floor, self.smoothing, self.fd_step
         a.tau, a.delta = float(sched.tau), float(sched.delta)
         a.alpha0_const = 0.0 if sched.constant is None else float(sched.constant)
@@ -155,6 +138,22 @@ class DirectionalProjectionCbf2D(ProjectionBarrier):
         a.alpha0_mode = 0 if sched.constant is None else 1
         a.rate_mode = 0 if self.alpha0_rate == "analytic" else 1
         a.grad_mode = 1 if self.always_gradients else 0
+        # The first buffer set uses the driver's own struct (``_args``, ``_x``, ``_out``); a call that finds
+        # the pool empty (another thread is inside evaluate) gets a set of its own (``_buffers``).
+        first = self._buffers(a)
+        self._xc, self._x, self._out = first[0], first[5], first[4]
+        self._pool = [first]
+
+    def _buffers(self, args: Any | None = None) -> _Slot:
+        """One set of per-call buffers: the state (ctypes array; ``x``, its NumPy view), the outputs and a
+        dp2d struct pointing at them (a copy of ``_args`` unless ``args`` is given)."""
+        a = type(self._args).from_buffer_copy(self._args) if args is None else args
+        xc = _State()
+        x = np.ctypeslib.as_array(xc)
+        out = np.zeros(DP2D_OUT_SIZE)
+        a.state, a.out = x.ctypes.data, out.ctypes.data
+        # h … active, overlap, |v_rel| (contract order: one tolist per call); both gradients
+        return xc, C.addressof(a), out[:DP2D_OUT_SPEED + 1], out[DP2D_OUT_GRAD:], out, x, a
 
     @property
     def _args(self) -> Any:  # the manifest-built dp2d_args (abi.Dp2dArgs)
@@ -193,7 +192,13 @@ class DirectionalProjectionCbf2D(ProjectionBarrier):
             The generated seg2d failed or returned a non-finite α.
         """
         timed = self.record_timings
-        with self._lock:
+        pool = self._pool
+        try:  # list.pop is atomic: no lock (~1 µs per step and obstacle in Simulation 1), no waiting either
+            slot = pool.pop()
+        except IndexError:  # another thread is inside evaluate
+            slot = self._buffers()
+        try:
+            xc, ptr, head, grad, _, _, _ = slot
             t0 = time.perf_counter() if timed else 0.0
             try:
                 pa: Any = pos_a
@@ -202,27 +207,26 @@ class DirectionalProjectionCbf2D(ProjectionBarrier):
                 vb: Any = vel_b
                 if len(pa) != 2 or len(va) != 2 or len(pb) != 2 or len(vb) != 2:
                     raise ValueError("not 2-vectors")
-                x = (pa[0], pa[1], heading_a, va[0], va[1], heading_rate_a,  # dp2d.h layout
-                     pb[0], pb[1], heading_b, vb[0], vb[1], heading_rate_b)  # fmt: skip
-                if not (type(pa) is type(va) is type(pb) is type(vb) is _NDARRAY and pa.dtype is va.dtype
-                        is pb.dtype is vb.dtype is _FLOAT64 and type(heading_a) in _REAL
-                        and type(heading_b) in _REAL and type(heading_rate_a) in _REAL
-                        and type(heading_rate_b) in _REAL):
-                    sum(x)  # TypeError on a string, which the copy below would parse as a number
-                self._x[:] = x
+                # The ctypes copy converts each entry with PyFloat_AsDouble: a string, bytes, None or a
+                # sequence raises TypeError (a NumPy copy would parse "1.5" as a number), NumPy scalars,
+                # 0-d arrays and ints convert as NumPy would. The values are bit-identical either way.
+                xc[:] = (pa[0], pa[1], heading_a, va[0], va[1], heading_rate_a,  # dp2d.h layout
+                         pb[0], pb[1], heading_b, vb[0], vb[1], heading_rate_b)  # fmt: skip
             except (TypeError, ValueError, IndexError):
                 raise _state_error(
                     pos_a, heading_a, vel_a, pos_b, heading_b, vel_b, heading_rate_a, heading_rate_b
                 ) from None
             t1 = time.perf_counter() if timed else 0.0
-            st = self._cfn(self._cptr)
+            st = self._cfn(ptr)
             t2 = time.perf_counter() if timed else 0.0
             if st:
-                raise self._driver.error(st, **self._context())
-            _, alpha, alpha0, alpha0_dot, d_min, active, _, speed = self._out_head.tolist()
-            g = (
-                self._out_grad.copy()
-            )  # zero when inactive unless gradients="always" (the C pipeline clears it)
+                raise self._driver.error(st, **self._context(slot))
+            _, alpha, alpha0, alpha0_dot, d_min, active, _, speed = head.tolist()
+            g = grad.copy()  # zero when inactive unless gradients="always" (the C pipeline clears it)
+            coupled = self._couple and d_min > 0.0
+            sens = self._rate_sensitivity(slot, d_min) if coupled else 0.0
+        finally:
+            pool.append(slot)
         if not math.isfinite(alpha0 + alpha0_dot + d_min):  # e.g. ḋ_min overflows at ~1e300 m
             raise NonFiniteInputError("the state is too large: d_min, alpha0 or its rate is not finite",
                                       d_min=d_min, alpha0=alpha0, alpha0_dot=alpha0_dot)
@@ -231,22 +235,23 @@ class DirectionalProjectionCbf2D(ProjectionBarrier):
             ev = self._below_floor(alpha0, alpha0_dot, d_min, timings)
         else:
             ev = self._record(alpha, alpha0, alpha0_dot, d_min, active != 0.0, g, timings)
-        if self._couple and d_min > 0.0:
-            ev.__dict__.update(alpha0_dot_omega_a=self._rate_sensitivity(d_min),
-                               omega_a=float(heading_rate_a))
+        if coupled:
+            ev.__dict__.update(alpha0_dot_omega_a=sens, omega_a=float(heading_rate_a))
         return ev
 
-    def _rate_sensitivity(self, d_min: float) -> float:
-        """∂α̇0/∂ω_A from the witness points of the last call (module docstring)."""
-        wax, way, wbx, wby = self._out[DP2D_OUT_WITNESS:DP2D_OUT_WITNESS + 4].tolist()
-        ax, ay = wax - float(self._x[0]), way - float(self._x[1])
+    def _rate_sensitivity(self, slot: _Slot, d_min: float) -> float:
+        """∂α̇0/∂ω_A from the witness points of the call that just ran on ``slot`` (module docstring)."""
+        out, x = slot[4], slot[5]
+        wax, way, wbx, wby = out[DP2D_OUT_WITNESS:DP2D_OUT_WITNESS + 4].tolist()
+        ax, ay = wax - float(x[0]), way - float(x[1])
         nx, ny = wbx - wax, wby - way
         tau = float(self.alpha0.tau)
         return float(-tau * math.exp(-tau * d_min) * (nx * ay - ny * ax) / d_min)
 
-    def _context(self) -> dict[str, Any]:
-        """The state and set-up of the failed call, for the error."""
-        x = self._x.tolist()
+    def _context(self, slot: _Slot) -> dict[str, Any]:
+        """The state and set-up of the call that failed on ``slot``, for the error."""
+        out = slot[4]
+        x = slot[5].tolist()
         return {
             "pos_a": (x[0], x[1]),
             "heading_a": x[2],
@@ -256,8 +261,8 @@ class DirectionalProjectionCbf2D(ProjectionBarrier):
             "heading_b": x[8],
             "vel_b": (x[9], x[10]),
             "heading_rate_b": x[11],
-            "alpha": float(self._out[1]),
-            "speed": float(self._out[DP2D_OUT_SPEED]),
+            "alpha": float(out[1]),
+            "speed": float(out[DP2D_OUT_SPEED]),
             "n_vertices_a": self.shape_a.shape[0],
             "n_vertices_b": self.shape_b.shape[0],
         }

@@ -45,7 +45,7 @@ from runtime.barriers.abi import (
     Dp3dArgs,
 )
 from runtime.barriers.barrier import Alpha0Schedule, CbfEvaluation
-from runtime.barriers.base import ProjectionBarrier, velocity_scale
+from runtime.barriers.base import SPEED_RANGE, ProjectionBarrier, velocity_scale
 from runtime.barriers.kinks import MAX_ANGLE, switching_normals, tilted_velocities
 from runtime.barriers.native import NativeDriver
 from runtime.barriers.options import (
@@ -76,6 +76,7 @@ from runtime.solver.min_scaling import PADDINGS
 Array = NDArray[np.float64]
 #: Largest α* iteration cap accepted.
 MAX_ITER_LIMIT = 10_000
+_SPEED_LO = 1.0 / SPEED_RANGE
 
 
 class DirectionalProjectionCbf3D(ProjectionBarrier):
@@ -218,7 +219,9 @@ class DirectionalProjectionCbf3D(ProjectionBarrier):
         NotConvergedError
         """
         timed = self.record_timings
-        with self._lock:
+        lock = self._lock
+        lock.acquire()  # not `with`: half the cost per call on CPython 3.11
+        try:
             t0 = time.perf_counter() if timed else 0.0
             try:
                 pa: Any = pos_a
@@ -248,7 +251,7 @@ class DirectionalProjectionCbf3D(ProjectionBarrier):
             s = 1.0
             if moving:
                 active = (x[12] - x[0]) * vx + (x[13] - x[1]) * vy + (x[14] - x[2]) * vz <= 0.0  # eq. 36
-                s = velocity_scale(speed)
+                s = 1.0 if _SPEED_LO <= speed <= SPEED_RANGE else velocity_scale(speed)  # 1.0 in range
                 if s != 1.0:  # scale before the kernel squares v_rel (exact: a power of two)
                     v *= s
                 args = self._driver.args
@@ -277,6 +280,8 @@ class DirectionalProjectionCbf3D(ProjectionBarrier):
             alpha = float(self._out[0])
             grad = self._grad.copy() if want_grad else np.zeros(18)
             sides = self._one_sided(s) if want_grad and self._sin_kink > 0.0 else []
+        finally:
+            lock.release()
         if want_grad and s != 1.0:
             grad[6:9] *= s
             grad[15:18] *= s

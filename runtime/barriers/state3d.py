@@ -14,6 +14,7 @@ from runtime.errors import InvalidParameterError, NonFiniteInputError
 
 #: Largest accepted deviation of ᵂR from a proper rotation (entries of RRᵀ − I, and det R − 1).
 ROTATION_TOL = 1e-6
+_NDARRAY, _FLOAT64 = np.ndarray, np.dtype(np.float64)
 
 
 def check_rotations(x: list[float]) -> None:
@@ -74,6 +75,11 @@ def check_omega(name: str, omega: Any) -> None:
     """
     if omega is None:
         return
+    if type(omega) is _NDARRAY and omega.dtype is _FLOAT64 and omega.shape == (3,):  # the per-call case
+        x, y, z = omega.tolist()  # plain floats: np.isfinite and np.all cost ~3 µs on a 3-vector
+        if (x - x) + (y - y) + (z - z) == 0.0:  # x − x is 0 for finite x, NaN for NaN and ±inf
+            return
+        raise NonFiniteInputError("angular velocity holds NaN or inf", **{name: omega})
     try:
         w = np.asarray(omega, dtype=float) if not isinstance(omega, (str, bytes)) else None
     except (TypeError, ValueError):
