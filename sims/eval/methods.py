@@ -13,6 +13,8 @@ latched_gk_robust  latched_gk whose backup averages the perceived velocities ove
 distance_hocbf     distance of bounding circles as a second-order HOCBF (Xiao & Belta), γ1 = 1 /s
 distance_hocbf3    the same with 3 circles covering each obstacle
 c3bf               collision-cone CBF on bounding circles (Thontepu et al. 2023)
+min_scaling_hocbf  α̃ − α0 of the full rectangles' minimum scaling factor (problem 8, no projection, κ = 20,
+                   α0 = 1.02) as a second-order HOCBF with the heading rate as an extended state, γ1 = 1 /s
 nocbf              the clipped nominal controller (every scene is built to collide with it)
 =================  ======================================================================================
 
@@ -35,6 +37,8 @@ BASELINES: dict[str, dict[str, Any]] = {
     "distance_hocbf": {"barrier": {"kind": "distance_hocbf", "gamma1": 1.0, "circles": 1}, "backup": _OFF},
     "distance_hocbf3": {"barrier": {"kind": "distance_hocbf", "gamma1": 1.0, "circles": 3}, "backup": _OFF},
     "c3bf": {"barrier": {"kind": "c3bf"}, "backup": _OFF},
+    "min_scaling_hocbf": {"barrier": {"kind": "min_scaling_hocbf", "gamma1": 1.0, "kappa": 20.0,
+                                      "alpha0": 1.02}, "backup": _OFF},
 }
 ROBUST_BACKUP = {"mode": "gatekeeper", "velocity_window": 1.0, "velocity_uncertainty": 0.05}
 DEFAULT_METHODS = ("paper", "latched", "latched_gk", "distance_hocbf", "distance_hocbf3", "c3bf", "nocbf")

@@ -196,7 +196,7 @@ class BackupConfig:
     velocity_uncertainty: float = number(0.0, ge=0.0)
 
 
-BARRIER_KINDS = ("dp", "distance_hocbf", "c3bf")
+BARRIER_KINDS = ("dp", "distance_hocbf", "c3bf", "min_scaling_hocbf")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -205,24 +205,33 @@ class BarrierConfig:
 
     Attributes
     ----------
-    kind : {"dp", "distance_hocbf", "c3bf"}
+    kind : {"dp", "distance_hocbf", "c3bf", "min_scaling_hocbf"}
         ``"dp"``: the directional projection CBF of section ``cbf`` (eqs. 36, 42), the default.
         ``"distance_hocbf"``: distance of covering circles as a second-order HOCBF ψ1 = ḣ + γ1 h
         (:mod:`runtime.barriers.baselines.distance_hocbf`). ``"c3bf"``: the collision-cone CBF on bounding
-        circles (:mod:`runtime.barriers.baselines.collision_cone`). The baselines ignore ``cbf`` and
-        ``trigger`` (imposed at every step) and the QP's γ is their class-K gain.
+        circles (:mod:`runtime.barriers.baselines.collision_cone`). ``"min_scaling_hocbf"``: h = α̃ − α0 of
+        the full rectangles' minimum scaling factor (problem 8, no projection) as a second-order HOCBF with
+        the heading rate as an extended state (:mod:`runtime.barriers.baselines.min_scaling_hocbf`; its ω̇
+        uses the scenario's ``dt``). The baselines ignore ``cbf`` and ``trigger`` (imposed at every step)
+        and the QP's γ is their class-K gain.
     gamma1 : float
-        γ1 [1/s] of the HOCBF, > 0.
+        γ1 [1/s] of the HOCBFs, > 0.
     circles : int
         Circles covering each obstacle for ``distance_hocbf`` (≥ 1; the robot keeps its bounding circle).
     margin : float
         Clearance [m] added to the circles' radii, ≥ 0.
+    kappa : float
+        LogSumExp sharpness κ of eq. 23 for ``min_scaling_hocbf``, in (0, 1e10].
+    alpha0 : float
+        Constant threshold α0 ≥ 1 on the padded α̃ for ``min_scaling_hocbf``.
     """
 
     kind: str = choice(BARRIER_KINDS, default="dp")
     gamma1: float = number(1.0, gt=0.0)
     circles: int = 1
     margin: float = number(0.0, ge=0.0)
+    kappa: float = number(20.0, gt=0.0, le=1e10)
+    alpha0: float = number(1.02, ge=1.0)
 
     def check(self, path: str) -> None:
         """At least one circle."""

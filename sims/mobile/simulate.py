@@ -13,7 +13,9 @@ Per step k (t_k = k·dt, dt = 10 ms):
 The α̇0 term of eq. 40 depends on the robot's heading rate, i.e. on the input u1 being chosen, but
 ``CbfEvaluation`` carries α̇0 as one number. As with the paper's eq. 38, the previous step's u1 is passed
 (``heading_rate_a``); the constraint is then off by (∂α̇0/∂ω_A)·(u1 − u1_prev), which is O(dt) for a
-continuous input and matters only where α0 changes, i.e. close to the obstacle.
+continuous input and matters only where α0 changes, i.e. close to the obstacle. The same argument is the
+extended state ω_A of the min-scaling HOCBF baseline (``barrier.kind = "min_scaling_hocbf"``, its ω̇_A =
+(u1 − ω_A)/dt over this dt).
 """
 
 from __future__ import annotations
