@@ -107,3 +107,19 @@ def test_cli_adds_the_noisy_variants(tmp_path) -> None:
     assert meta["variants"] == ["nocbf", "distance_hocbf", "distance_hocbf@0.2"]
     with pytest.raises(SystemExit):
         main([*argv[:-1], "0.3"])  # not a level
+    with pytest.raises(SystemExit):
+        main([*argv, "--noise-for", "c3bf"])  # not among the variants chosen
+    with pytest.raises(SystemExit):
+        main([*argv, "--noise-for", "nocbf"])  # no barrier to perturb
+
+
+def test_cli_noise_for_picks_the_variants(tmp_path) -> None:
+    import json
+
+    from sims.franka.suite.__main__ import main
+
+    out = tmp_path / "s"
+    assert main(["--out", str(out), "--seeds", "5", "--workers", "0", "--duration", "0.1", "--variants",
+                 "c3bf", "distance_hocbf", "--noise", "bias0.2", "--noise-for", "distance_hocbf"]) == 0
+    recs = [json.loads(x) for x in (out / "records.jsonl").read_text().splitlines()]
+    assert [r["variant"] for r in recs] == ["c3bf", "distance_hocbf", "distance_hocbf@bias0.2"]

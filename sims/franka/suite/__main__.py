@@ -1,14 +1,14 @@
 """``python -m sims.franka.suite --seeds 0-119 --out DIR [--variants shipped nocbf paper]
-[--noise 0.1 0.2] [--subset paper=40] [--workers 2 | --scheduler ADDRESS] [--duration S] [--resume]
-[--report-only]``.
+[--noise 0.1 0.2 [--noise-for shipped]] [--subset paper=40] [--workers 2 | --scheduler ADDRESS]
+[--duration S] [--resume] [--report-only]``.
 
 Runs the Simulation 2 suite (:mod:`sims.franka.suite`) on Dask and writes into DIR: ``records.jsonl``
 (one record per seed and variant, appended as seeds finish), ``summary.json`` and ``summary.md``
 (:mod:`sims.franka.suite.summary`), ``meta.json`` (seeds, variants, wall time [s], workers) and the
 scenes' scenario files under ``scenes/``. ``--resume`` keeps DIR's successful records and runs only what
 is missing; ``--report-only`` rewrites the summary from DIR's records. ``--noise`` adds, for every CBF
-variant chosen, the variant ``VARIANT@LEVEL`` whose barriers see that velocity noise (issue 11 item 3,
-:mod:`sims.eval.noise`); ``--subset`` takes those names too.
+variant chosen (or those of ``--noise-for``), the variant ``VARIANT@LEVEL`` whose barriers see that
+velocity noise (issue 11 item 3, :mod:`sims.eval.noise`); ``--subset`` takes those names too.
 """
 
 from __future__ import annotations
@@ -46,6 +46,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--variants", nargs="+", choices=sorted(known), default=["shipped", "nocbf"])
     p.add_argument("--noise", nargs="*", default=[], choices=[n for n in LEVELS if n != "0"],
                    help="velocity-noise levels: adds VARIANT@LEVEL for every CBF variant chosen")
+    p.add_argument("--noise-for", nargs="+", default=None, metavar="VARIANT",
+                   help="the variants --noise applies to (default: every CBF variant chosen)")
     p.add_argument("--subset", nargs="*", default=[], metavar="VARIANT=N",
                    help="run VARIANT on the first N seeds only")
     p.add_argument("--workers", type=int, default=2, help="Dask worker processes (0: in this process)")
@@ -87,8 +89,12 @@ def main(argv: list[str] | None = None) -> int:
             fh.writelines(json.dumps(r) + "\n" for r in batch)
 
     chosen = [known[v] for v in args.variants]
+    noisy = ([v for v in chosen if v.use_cbf] if args.noise_for is None
+             else [known.get(v) for v in args.noise_for])
+    if any(v is None or v not in chosen for v in noisy):
+        p.error(f"--noise-for takes variants chosen by --variants, got {args.noise_for}")
     try:
-        chosen += [with_noise(v, n) for n in args.noise for v in chosen if v.use_cbf]
+        chosen += [with_noise(v, n) for n in args.noise for v in noisy if v is not None]
     except InvalidParameterError as e:
         p.error(str(e))
     new = run_suite(seeds, chosen, workers=args.workers, subset=subset, scene_dir=args.out / "scenes",
