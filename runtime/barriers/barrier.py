@@ -208,7 +208,9 @@ def lie_derivatives_flat(
     a, b = ev.grad_a, ev.grad_b
     ga = a.position.tolist() + a.orientation.tolist() + a.velocity.tolist()  # flat_gradient, inlined
     gb = b.position.tolist() + b.orientation.tolist() + b.velocity.tolist()
-    lf, lg = dot(ga, drift_a) + dot(gb, drift_b) - ev.alpha0_dot, [dot(ga, col) for col in input_a]
+    lf = dot(ga, drift_a) + dot(gb, drift_b) - ev.alpha0_dot
+    # m = 2 without the comprehension (a function call in Python 3.11): the same dot products
+    lg = [dot(ga, input_a[0]), dot(ga, input_a[1])] if len(input_a) == 2 else [dot(ga, c) for c in input_a]
     s = ev.alpha0_dot_omega_a
     if s:  # α̇0 at the commanded heading rate (docstring of lie_derivatives); A is planar: one θ entry
         io = len(a.position)

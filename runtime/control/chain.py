@@ -43,7 +43,7 @@ import scipy.sparse as sp
 from runtime.barriers.barrier import Array, dot
 from runtime.control.dense_qp import DenseQp
 from runtime.control.osqp_backend import CONVERGED, OSQP_INFTY, USABLE, OsqpBackend, OsqpResult
-from runtime.control.problem import CbfProblem, max_violation, row_violation, slack, violation
+from runtime.control.problem import CbfProblem, feasible, max_violation, row_violation, slack
 from runtime.control.records import (
     STATUS_BRAKE,
     STATUS_INEXACT,
@@ -59,6 +59,7 @@ from runtime.errors import InvalidParameterError, NonFiniteInputError, QpInfeasi
 #: What the chain hands back before any array is made: u, status, OSQP iterations, slack (k,), violation.
 Chained = tuple[list[float], Status, int, list[float], float]
 _Maybe = list[float] | None
+_F64 = np.dtype(np.float64)  # the native float64 dtype (other byte orders take the general path)
 
 
 @dataclass
@@ -152,8 +153,9 @@ class FallbackChain:
         ur, gn, bn = p.u_ref, p.g, p.b
         iters = 0
         if not p.no_authority:
-            if self.shortcut_reference and violation(ur, gn, bn, self._lo, self._hi) <= 0.0:
-                return self._done(ur, STATUS_REFERENCE, 0, [0.0] * p.k, 0.0)
+            if self.shortcut_reference and feasible(ur, gn, bn, self._lo, self._hi):
+                self.stats.counts[STATUS_REFERENCE] += 1  # _done inlined on the most frequent link
+                return ur, STATUS_REFERENCE, 0, [0.0] * p.k, 0.0
             if not p.beyond_reach:  # a row out of every admissible input's reach: the hard QP is infeasible
                 if self.exact:
                     u = self._dense(p, relaxed=False)
@@ -254,7 +256,7 @@ def _pack_rows(gn: list[list[float]], bn: list[float], k: int, m: int) -> tuple[
 
 def as_list(name: str, v: Sequence[float] | Array, m: int) -> list[float]:
     """An input vector of length m as plain floats."""
-    if type(v) is np.ndarray and v.ndim == 1 and v.dtype == np.float64:
+    if type(v) is np.ndarray and v.dtype is _F64 and v.ndim == 1:  # `is`: ~0.1 µs less than `==`
         out: list[float] = v.tolist()  # the per-step case, without the conversions below
     else:
         try:

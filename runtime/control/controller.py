@@ -27,7 +27,6 @@ from runtime.barriers.barrier import (
     Array,
     BodyRates,
     CbfEvaluation,
-    fast_record,
     flat_drift,
     flat_input,
     lie_derivatives,
@@ -42,6 +41,9 @@ from runtime.control.records import BodyState, ObstacleTerm, QpSolution, StepRec
 from runtime.errors import InvalidParameterError
 
 _FlatA = tuple[list[float], list[tuple[float, ...]]] | None
+_new_object = object.__new__
+#: Slices of a step record's flat array and the shape of L_g h (:meth:`CbfQpController._record_cuts`).
+_Cuts = tuple[slice, slice, slice, slice, slice, slice, slice, slice, slice, tuple[int, int]]
 
 
 class CbfQpController:
@@ -124,9 +126,19 @@ class CbfQpController:
                                         f"{dense_qp.R_MAX} rows", m=m, max_constraints=self.k_max)
         self.qp_solver = qp_solver
         self._lo, self._hi = self.u_min.tolist(), self.u_max.tolist()
+        self._cuts: dict[int, _Cuts] = {}
         self._chain = FallbackChain(self.W, self.u_min, self.u_max, self.k_max, self.slack_linear,
                                     self.slack_quadratic, self.accept_tol, self.shortcut_reference, settings,
                                     osqp_fast_path, exact=qp_solver == "exact")
+
+    def _record_cuts(self, k: int) -> _Cuts:
+        """The slices of a step record's flat array for k obstacles (u, u_ref, h, α*, α0, d_min, L_f h,
+        slack, L_g h) and the shape of L_g h: built once per k, so a step makes no slice objects."""
+        m, o = self.m, 2 * self.m
+        s = [slice(o + i * k, o + (i + 1) * k) for i in range(6)]  # the six per-obstacle vectors
+        cuts = (slice(0, m), slice(m, o), s[0], s[1], s[2], s[3], s[4], s[5], slice(o + 6 * k, None), (k, m))
+        self._cuts[k] = cuts  # a dict item store: atomic, and any thread computes the same value
+        return cuts
 
     @property
     def stats(self) -> dict[str, int]:
@@ -274,22 +286,25 @@ class CbfQpController:
         problem = build_problem(ur, h, lf, lg, active, self.gamma, self.lg_floor, self.k_max, self._lo,
                                 self._hi)
         u, status, iters, slack, viol = self._chain.run(problem, u_brake)
-        # One array for every float of the record (each np.array call costs ~0.5 µs on this path), sliced.
-        flat = u + ur + h + alpha + alpha0 + d_min + lf + slack
+        # One array for every float of the record (each np.array call costs ~0.5 µs on this path), sliced;
+        # the list built by one display (seven ``+`` would copy it seven times).
+        flat = [*u, *ur, *h, *alpha, *alpha0, *d_min, *lf, *slack]
         for row in lg:
             flat += row
         vals = np.array(flat, dtype=float)
-        o = 2 * m
+        cuts = self._cuts.get(k) or self._record_cuts(k)
+        c_u, c_ur, c_h, c_al, c_a0, c_d, c_lf, c_s, c_lg, shape_lg = cuts
         rec = {
-            "u": vals[:m], "u_ref": vals[m:o], "status": status, "iterations": iters,
-            "h": vals[o:o + k], "alpha": vals[o + k:o + 2 * k], "alpha0": vals[o + 2 * k:o + 3 * k],
-            "d_min": vals[o + 3 * k:o + 4 * k], "active": np.array(active, dtype=bool),
-            "lf": vals[o + 4 * k:o + 5 * k], "slack": vals[o + 5 * k:o + 6 * k],
-            "lg": vals[o + 6 * k:].reshape(k, m), "max_violation": viol, "barrier_time": barrier_time,
+            "u": vals[c_u], "u_ref": vals[c_ur], "status": status, "iterations": iters,
+            "h": vals[c_h], "alpha": vals[c_al], "alpha0": vals[c_a0], "d_min": vals[c_d],
+            "active": np.array(active, dtype=bool), "lf": vals[c_lf], "slack": vals[c_s],
+            "lg": vals[c_lg].reshape(shape_lg), "max_violation": viol, "barrier_time": barrier_time,
         }
         t_end = time.perf_counter()  # record assembly included: it is part of every step
         rec["qp_time"], rec["total_time"] = t_end - t_q, t_end - t_start
-        return fast_record(StepRecord, rec)
+        out = _new_object(StepRecord)  # fast_record inlined: one call less per step
+        out.__dict__.update(rec)
+        return out
 
 
 def _obstacle_terms(ego: Any, obstacles: Any) -> Sequence[ObstacleTerm]:

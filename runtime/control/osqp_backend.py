@@ -57,6 +57,7 @@ DEFAULT_OSQP_SETTINGS: dict[str, Any] = {
     "verbose": False,
 }
 
+_new = tuple.__new__
 _NEEDED = ("update_data_vec", "update_data_mat", "solve", "info", "solution")
 
 
@@ -195,7 +196,8 @@ class OsqpBackend:
         if low.solve() != 0:
             return OsqpResult(REJECTED, 0, None)
         info, x = low.info, low.solution.x
-        return OsqpResult(int(info.status_val), int(info.iter), None if x is None else x.tolist())
+        # tuple.__new__ directly: the NamedTuple's generated __new__ is a Python-level call
+        return _new(OsqpResult, (int(info.status_val), int(info.iter), None if x is None else x.tolist()))
 
     def _solve_public(self, l_rows: list[float] | None, a_head: list[float] | None) -> OsqpResult:
         # The same updates as the fast path (u is constant; l and A only when changed), through the wrapper.

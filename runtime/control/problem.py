@@ -104,7 +104,8 @@ def build_problem(ur: list[float], h: Sequence[float], lf: Sequence[float], lg: 
             continue
         g = lg[j]
         rhs = -gamma(h[j]) - lf[j]  # L_g h u ≥ rhs  (eq. 41)
-        nrm = sqrt(dot(g, g))
+        m2 = len(g) == 2  # m = 2 (the unicycle) unrolled: the sums of dot(), without the calls
+        nrm = sqrt(g[0] * g[0] + g[1] * g[1]) if m2 else sqrt(dot(g, g))
         if not isfinite(nrm):  # |L_g h| ~1e155 or more overflows the square: measure without squaring
             nrm = math.hypot(*g)
         if not (isfinite(rhs) and isfinite(nrm)):
@@ -125,7 +126,7 @@ def build_problem(ur: list[float], h: Sequence[float], lf: Sequence[float], lg: 
             far.append((len(rows), j, rhs))
             bj = BOUND_LIMIT
         rows.append(j)
-        gn.append([g[0] / nrm, g[1] / nrm] if len(g) == 2 else [x / nrm for x in g])  # m = 2 unrolled
+        gn.append([g[0] / nrm, g[1] / nrm] if m2 else [x / nrm for x in g])
         bn.append(bj)
         norms.append(nrm)
     if len(rows) > k_max:
@@ -144,6 +145,28 @@ def row_violation(u: list[float], gn: list[list[float]], bn: list[float]) -> flo
         if d > worst:
             worst = d
     return worst
+
+
+def feasible(u: list[float], gn: list[list[float]], bn: list[float], lo: list[float],
+             hi: list[float]) -> bool:
+    """``violation(u, gn, bn, lo, hi) <= 0.0``, stopping at the first violated bound or row: the chain's
+    reference shortcut (link 1) on the per-step path. The same differences are compared with 0; a NaN one
+    counts as satisfied, as ``violation`` ignores it."""
+    m2 = len(u) == 2
+    if m2:  # m = 2 unrolled: the box differences of the loop below
+        u0, u1 = u
+        if lo[0] - u0 > 0.0 or u0 - hi[0] > 0.0 or lo[1] - u1 > 0.0 or u1 - hi[1] > 0.0:
+            return False
+    else:
+        for i, x in enumerate(u):
+            if lo[i] - x > 0.0 or x - hi[i] > 0.0:
+                return False
+    for i, g in enumerate(gn):
+        # dot(g, u) for m = 2 unrolled (the same sum); dot() itself otherwise, with its length check
+        d = bn[i] - (g[0] * u0 + g[1] * u1 if m2 and len(g) == 2 else dot(g, u))
+        if d > 0.0:
+            return False
+    return True
 
 
 def violation(u: list[float], gn: list[list[float]], bn: list[float], lo: list[float],
