@@ -10,7 +10,7 @@ Two sources, checked against each other in the tests:
 
 * Bodies rigid to E = ``panda_hand_tcp`` (block, hand, fingers, link 7: all children of joint 7) use the
   generated terms of E only (eq. 46): with ᵂr = ᵂR_E ᴱp_b, J_b = J_v − [ᵂr]× J_ω, ω_b = ω_E and
-  a_b⁰ = (J̇q̇)_v + (J̇q̇)_ω × ᵂr + ω × (ω × ᵂr).
+  a_b⁰ = (J̇q̇)_v + (J̇q̇)_ω × ᵂr + ω × (ω × ᵂr), and the angular bias (J̇q̇)_ω.
 * The other links (1–6) use Pinocchio's frame Jacobians (LOCAL_WORLD_ALIGNED) and classical frame
   accelerations at q̈ = 0, on frames added at their box centroids (numeric; no casadi).
 
@@ -45,7 +45,9 @@ def skew(v: Array) -> Array:
 @dataclass(frozen=True)
 class BodyKinematics:
     """One body at one state (W, SI). ``jac`` (6, 7): linear rows then angular rows at the centroid;
-    ``bias`` (3,) J̇_b q̇ (linear, classical)."""
+    ``bias`` (3,) J̇_b q̇ (linear, classical); ``bias_angular`` (3,) the angular J̇_ω q̇ (ω̇_b = J_ω q̈ +
+    bias_angular: (J̇q̇)_ω of E for E-rigid bodies, the frame's classical angular acceleration at q̈ = 0
+    otherwise)."""
 
     pos: Array
     rot: Array
@@ -53,6 +55,7 @@ class BodyKinematics:
     omega: Array
     jac: Array
     bias: Array
+    bias_angular: Array | None = None
 
 
 @dataclass(frozen=True)
@@ -157,12 +160,12 @@ class ArmBodies:
                 jac = np.vstack([jv - sk @ jw, jw])
                 bias = bias_v + np.cross(bias_w, r) + np.cross(w_e, np.cross(w_e, r))
                 out.append(BodyKinematics(terms.pos + r, terms.rot @ b.ee_rot, v_e + np.cross(w_e, r), w_e,
-                                          jac, bias))
+                                          jac, bias, bias_w))
             else:
                 m = self.data.oMf[b.frame]
                 jac = pin.getFrameJacobian(self.model, self.data, b.frame, lwa)
                 tw = jac @ dq
-                bias = pin.getFrameClassicalAcceleration(self.model, self.data, b.frame, lwa).linear
+                acc = pin.getFrameClassicalAcceleration(self.model, self.data, b.frame, lwa)
                 out.append(BodyKinematics(np.array(m.translation), np.array(m.rotation), tw[:3], tw[3:],
-                                          np.array(jac), np.array(bias)))
+                                          np.array(jac), np.array(acc.linear), np.array(acc.angular)))
         return out

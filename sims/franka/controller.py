@@ -15,7 +15,11 @@ Pinocchio's frame Jacobians (:mod:`sims.franka.bodies`):
    ``"distance_hocbf"`` or ``"c3bf"`` (issue 11 baselines) each pair gets instead the bounding-sphere
    distance HOCBF ψ = ḣ + γ1 h (:mod:`runtime.barriers.baselines.distance_hocbf3d`) or the collision-cone
    CBF (:mod:`runtime.barriers.baselines.collision_cone3d`), imposed at every step, in the same rows (the
-   record's h is ψ or the cone's h, with its gradients) and without the tightening ε.
+   record's h is ψ or the cone's h, with its gradients) and without the tightening ε. With
+   ``"min_scaling_hocbf"`` each pair gets ψ = ḣ + γ1 h of h = α̃ − α0 on the full boxes
+   (:mod:`runtime.barriers.baselines.min_scaling_hocbf3d`); ψ depends on the body's ω_b, so its row
+   also holds ⟨∂ψ/∂ω_b, ω̇_b⟩ with ω̇_b = J_ω,b q̈ + J̇_ω,b q̇ (affine in F like v̇_b: the record's
+   ``omega_gradient_a`` contracted with the angular Jacobian rows and the angular bias).
 4. CBF-QP on F (eqs. 40–41, 44), one row per imposed pair: with τ* = Jᵀ F + N τ (eq. 45),
    q̈ = M⁻¹(Jᵀ F + N τ − C q̇ − G), so body b's centroid acceleration v̇_b = J_b q̈ + J̇_b q̇ is affine in F:
 
@@ -47,6 +51,7 @@ import numpy as np
 from runtime.barriers.barrier import Array, BodyRates, CbfEvaluation, lie_derivatives
 from runtime.barriers.baselines.collision_cone3d import CollisionConeCbf3D
 from runtime.barriers.baselines.distance_hocbf3d import DistanceHocbf3D
+from runtime.barriers.baselines.min_scaling_hocbf3d import MinScalingHocbf3D
 from runtime.barriers.cbf3d import DirectionalProjectionCbf3D
 from runtime.barriers.kinks import MAX_PLANES
 from runtime.barriers.trigger import LatchedBarrier
@@ -150,13 +155,16 @@ class Controller:
         self.barriers = []
         baseline = sc.barrier.kind != "dp"
         for i, j in self.pair_index:
-            cbf: DirectionalProjectionCbf3D | DistanceHocbf3D | CollisionConeCbf3D
+            cbf: DirectionalProjectionCbf3D | DistanceHocbf3D | CollisionConeCbf3D | MinScalingHocbf3D
             radii = (self.arm.bodies[i].radius, self._obs_radius[j])
             # the baselines are imposed at every step: eq. 36's pass-through never switches them off
             if sc.barrier.kind == "distance_hocbf":
                 cbf = DistanceHocbf3D(*radii, sc.barrier.gamma1, margin=sc.barrier.margin)
             elif sc.barrier.kind == "c3bf":
                 cbf = CollisionConeCbf3D(*radii, margin=sc.barrier.margin)
+            elif sc.barrier.kind == "min_scaling_hocbf":
+                cbf = MinScalingHocbf3D(self.arm.bodies[i].shape, self.obstacles[j].shape, sc.barrier.gamma1,
+                                        alpha0=sc.barrier.alpha0, kappa=sc.barrier.kappa)
             else:
                 cbf = DirectionalProjectionCbf3D(
                     self.arm.bodies[i].shape, self.obstacles[j].shape, sc.cbf.kappa, sc.alpha0,
@@ -238,6 +246,11 @@ class Controller:
                 o = obs[self.pair_index[p][1]]  # its actual rates: ṙ_o = v_o, ω_o = 0, v̇_o = a_o
                 o_rates = BodyRates(o.velocity, np.zeros(3), o.acceleration)
                 lf, lg = lie_derivatives(ev, drift, o_rates, inp)
+                gw = getattr(ev, "omega_gradient_a", None)  # MinScalingEvaluation only
+                if gw is not None:  # h depends on ω_A (min-scaling HOCBF): + ⟨∂h/∂ω_A, J_ω q̈ + J̇_ω q̇⟩
+                    jw = k.jac[3:]
+                    lf += float(gw @ (jw @ qdd0 + k.bias_angular))
+                    lg = lg + gw @ (jw @ g_common)
                 for i in range(len(ev.one_sided)):  # kink rows: same h and α̇0, each side's gradient
                     extra.append((ev.h, *lie_derivatives(ev.side(i), drift, o_rates, inp)))
             rows[p] = PairRow(ev.h, ev.alpha, ev.alpha0, ev.d_min, ev.active, latched, lf, lg)

@@ -132,7 +132,7 @@ class ArmConfig:
 
 
 #: Barrier kinds of section ``barrier``: the 3D DP-CBF, or a bounding-sphere baseline of issue 11.
-BARRIER_KINDS = ("dp", "distance_hocbf", "c3bf")
+BARRIER_KINDS = ("dp", "distance_hocbf", "c3bf", "min_scaling_hocbf")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -141,22 +141,30 @@ class FrankaBarrierConfig:
 
     Attributes
     ----------
-    kind : {"dp", "distance_hocbf", "c3bf"}
+    kind : {"dp", "distance_hocbf", "c3bf", "min_scaling_hocbf"}
         ``"dp"``: the 3D directional projection CBF of section ``cbf`` (eqs. 33–38), the default.
         ``"distance_hocbf"``: the distance of bounding spheres (each box's half diagonal) as a second-order
         HOCBF ψ1 = ḣ + γ1 h (:mod:`runtime.barriers.baselines.distance_hocbf3d`). ``"c3bf"``: the
         collision-cone CBF on the same spheres (:mod:`runtime.barriers.baselines.collision_cone3d`). Both
         are imposed at every step on the pairs the pre-filter keeps, ignore ``cbf`` and ``trigger``, and
-        the QP's γ is their class-K gain.
+        the QP's γ is their class-K gain. ``"min_scaling_hocbf"``: baseline (c), h = α̃ − α0 of the
+        LogSumExp-padded minimum scaling of the full boxes as the HOCBF ψ = ḣ + γ1 h
+        (:mod:`runtime.barriers.baselines.min_scaling_hocbf3d`), imposed in the same way.
     gamma1 : float
-        γ1 [1/s] of the HOCBF, > 0 (not used by ``c3bf``).
+        γ1 [1/s] of the HOCBFs, > 0 (not used by ``c3bf``).
     margin : float
-        Clearance [m] added to the spheres' radii, ≥ 0.
+        Clearance [m] added to the spheres' radii, ≥ 0 (sphere baselines only).
+    kappa : float
+        κ of eq. 23 for ``min_scaling_hocbf``, in (0, 1e10] (δ = ln 6/κ for boxes).
+    alpha0 : float
+        Threshold α0 ≥ 1 on α̃ for ``min_scaling_hocbf``.
     """
 
     kind: str = choice(BARRIER_KINDS, default="dp")
     gamma1: float = number(5.0, gt=0.0)
     margin: float = number(0.0, ge=0.0)
+    kappa: float = number(20.0, gt=0.0, le=1e10)
+    alpha0: float = number(1.02, ge=1.0)
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -10,6 +10,8 @@ after the scene's own keys, and whether the CBF is on):
   (``barrier.kind``, :mod:`runtime.barriers.baselines.distance_hocbf3d`; γ1 = 5 /s, the QP's γ = 5 /s);
 * ``c3bf``: baseline (b), the collision-cone CBF on the same bounding spheres
   (:mod:`runtime.barriers.baselines.collision_cone3d`);
+* ``min_scaling_hocbf``: baseline (c), the LogSumExp minimum scaling of the full boxes as an HOCBF
+  (:mod:`runtime.barriers.baselines.min_scaling_hocbf3d`; κ = 20, α0 = 1.02, γ1 = 5 /s);
 * ``nocbf``: the nominal controller (backstepping, eq. 43) without barriers;
 * ``VARIANT@LEVEL`` (:func:`with_noise`): a CBF variant whose barriers see velocity noise of a level of
   :mod:`sims.eval.noise` (issue 11 item 3), drawn per step and body–obstacle pair.
@@ -43,6 +45,7 @@ def variants() -> dict[str, Variant]:
             "eq36": Variant("eq36", {"trigger": {"mode": "centroid"}}),
             "distance_hocbf": Variant("distance_hocbf", {"barrier": {"kind": "distance_hocbf"}}),
             "c3bf": Variant("c3bf", {"barrier": {"kind": "c3bf"}}),
+            "min_scaling_hocbf": Variant("min_scaling_hocbf", {"barrier": {"kind": "min_scaling_hocbf"}}),
             "nocbf": Variant("nocbf", use_cbf=False)}
 
 
