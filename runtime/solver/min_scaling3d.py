@@ -67,7 +67,7 @@ from runtime.solver.inputs import check_kappa
 Array = NDArray[np.float64]
 
 XTOL = 1e-13  # inner Newton step [m] below which z(λ) is converged (relative to the bodies' scale)
-FTOL = 1e-12  # |F_A − F_B| [dimensionless] at which the outer iteration stops
+FTOL = 1e-12  # |F_A − F_B| [dimensionless] of a converged solve (with GTOL)
 MAX_INNER = 60
 MAX_OUTER = 80
 MAX_KKT = 30
