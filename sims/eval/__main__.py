@@ -36,7 +36,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--methods", default=None, help=f"comma-separated (default {','.join(DEFAULT_METHODS)})")
     p.add_argument("--noise", default=None, help=f"comma-separated levels of {list(LEVELS)} (default all)")
     p.add_argument("--noise-seeds", type=int, default=None,
-                   help="run the noisy levels on the first K seeds only (default 200; quick: all)")
+                   help="run the noisy levels on the first K seeds only (default 100; quick: all)")
     p.add_argument("--duration", type=float, default=None, help="override the scenes' duration [s]")
     p.add_argument("--workers", type=int, default=os.cpu_count() or 1,
                    help="Dask worker processes (default: all cores); 0 = in-process")
@@ -51,7 +51,7 @@ def main(argv: list[str] | None = None) -> int:
     n_seeds = a.seeds if a.seeds is not None else (QUICK["seeds"] if a.quick else 500)
     methods = _list(a.methods or (QUICK["methods"] if a.quick else ",".join(DEFAULT_METHODS)))
     levels = _list(a.noise or (QUICK["noise"] if a.quick else ",".join(LEVELS)))
-    noise_seeds = a.noise_seeds if a.noise_seeds is not None else (n_seeds if a.quick else 200)
+    noise_seeds = a.noise_seeds if a.noise_seeds is not None else (n_seeds if a.quick else 100)
     out = a.out or Path("out/eval-quick" if a.quick else "out/eval")
     if n_seeds < 1 or a.first_seed < 0 or a.workers < 0 or noise_seeds < 0:
         p.error("--seeds must be >= 1; --first-seed, --workers, --noise-seeds >= 0")

@@ -41,7 +41,7 @@ BASELINES: dict[str, dict[str, Any]] = {
                                       "alpha0": 1.02}, "backup": _OFF},
 }
 ROBUST_BACKUP = {"mode": "gatekeeper", "velocity_window": 1.0, "velocity_uncertainty": 0.05}
-DEFAULT_METHODS = ("paper", "latched", "latched_gk", "distance_hocbf", "distance_hocbf3", "c3bf", "nocbf")
+DEFAULT_METHODS = ("paper", "latched", "latched_gk", "distance_hocbf", "c3bf", "min_scaling_hocbf", "nocbf")
 QUICK_METHODS = ("paper", "latched", "latched_gk", "distance_hocbf", "c3bf", "nocbf")
 SHIPPED = "latched_gk"
 
