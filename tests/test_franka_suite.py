@@ -188,6 +188,18 @@ def test_eval_report_takes_the_franka_suite(tmp_path) -> None:
     assert "## Simulation 2 (Franka" in md and "| shipped | 1/2 = 50.0 %" in md
     with pytest.raises(InvalidParameterError, match="not a finished Franka suite"):
         franka_suite(tmp_path / "missing")
+    # a noisy variant NAME@LEVEL lands under methods[NAME]["noise"][LEVEL]
+    noisy = [{**r, "variant": "shipped@0.2", "noise": "0.2", "collided": True} for r in recs]
+    write_summary(recs + noisy, ["shipped", "shipped@0.2"], tmp_path, meta=meta)
+    fr = franka_suite(tmp_path)
+    assert list(fr["methods"]) == ["shipped"] and list(fr["methods"]["shipped"]["noise"]) == ["0", "0.2"]
+    assert fr["methods"]["shipped"]["noise"]["0.2"]["collision_rate"] == 1.0
+    assert fr["methods"]["shipped"]["noise"]["0"]["collision_rate"] == 0.5
+    md = markdown(build_report([], [], ["0"], [0], run, fr))
+    assert "| shipped | 1/2 = 50.0 % [" in md and "| 0 | 0.2 |" in md and "| 2/2 = 100.0 % [" in md
+    write_summary(noisy, ["shipped@0.2"], tmp_path, meta=meta)
+    with pytest.raises(InvalidParameterError, match="without its noise-free shipped"):
+        franka_suite(tmp_path)
 
 
 def test_summary_compares_variants_on_their_common_seeds(tmp_path) -> None:

@@ -95,7 +95,9 @@ def build_report(recs: Sequence[dict[str, Any]], methods: Sequence[str], levels:
 def franka_suite(folder: Path) -> dict[str, Any]:
     """The ``franka`` suite of report.json from a finished ``python -m sims.franka.suite`` folder (its
     ``summary.json`` and ``meta.json``): ``{"status": "run", "seeds": N, "methods": {NAME: summary}}``,
-    each summary with the schema's keys (:mod:`sims.franka.suite.summary`); no velocity noise.
+    each summary with the schema's keys (:mod:`sims.franka.suite.summary`). A noisy variant
+    ``NAME@LEVEL`` (``--noise``) is not a method of its own: its summary is ``methods[NAME]["noise"][LEVEL]``
+    (every method's ``noise`` also holds ``"0"``, its own summary, as in the mobile suite).
 
     Raises
     ------
@@ -108,10 +110,17 @@ def franka_suite(folder: Path) -> dict[str, Any]:
     except (OSError, ValueError) as e:
         raise InvalidParameterError(f"{folder} is not a finished Franka suite folder: {e}",
                                     folder=str(folder)) from None
-    methods = summary["variants"]
+    variants: dict[str, Any] = summary["variants"]
+    methods = {k: {**v, "noise": {"0": v}} for k, v in variants.items() if "@" not in k}
+    for k, v in variants.items():
+        base, _, level = k.partition("@")
+        if level:
+            if base not in methods:
+                raise InvalidParameterError(f"{folder}: noisy variant {k} without its noise-free {base}",
+                                            folder=str(folder))
+            methods[base]["noise"][level] = v
     seeds = max((m["scenes"] for m in methods.values()), default=0)
-    return {"status": "run", "seeds": seeds, "source": str(folder), "run": meta, "noise": "not run",
-            "methods": methods}
+    return {"status": "run", "seeds": seeds, "source": str(folder), "run": meta, "methods": methods}
 
 
 def _pct(s: dict[str, Any]) -> str:
@@ -182,4 +191,13 @@ def markdown(report: dict[str, Any], figures: Sequence[str] = ()) -> str:
         fb = "–" if s["qp_fallback_rate"] is None else f"{100 * s['qp_fallback_rate']:.2f} %"
         lines.append(f"| {m} | {pct} | {s['unavoidable']} | {_f(s['min_distance_p5'])} | "
                      f"{_f(s['tracking_rms'])} | {fb} | {_f(s['step_us_median'], '.0f')} |")
+    noisy = {m: s["noise"] for m, s in fr["methods"].items() if len(s["noise"]) > 1}
+    if noisy:
+        fl = list(dict.fromkeys(n for per in noisy.values() for n in per))
+        lines += ["", "Velocity noise on what each body–obstacle pair's barrier sees (the same levels); "
+                  "collision over the avoidable scenes each ran on:", "",
+                  "| method | " + " | ".join(fl) + " |", "|---" * (len(fl) + 1) + "|"]
+        for m, per in noisy.items():
+            lines.append(f"| {m} | " + " | ".join(rate_text(per[n]["collision"]) if n in per else "–"
+                                                 for n in fl) + " |")
     return "\n".join(lines) + "\n"
