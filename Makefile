@@ -79,9 +79,11 @@ eval: franka-suite  ## issue 11: DP-CBF vs baselines x velocity noise, 500 rando
 	$(PY) -m sims.eval --out $(OUT)/eval --franka-suite $(OUT)/franka_suite
 
 # --resume: a rerun computes only the (seed, variant) runs that are missing or failed
-franka-suite: build  ## issue 15: 120 random Simulation 2 scenes x (shipped, eq. 36, paper, sphere HOCBF, C3BF, no CBF), every body refereed (Dask): out/franka_suite/summary.md
-	$(PY) -m sims.franka.suite --seeds 0-119 --variants shipped nocbf distance_hocbf paper eq36 c3bf \
-	  --subset paper=40 eq36=40 c3bf=40 --resume --out $(OUT)/franka_suite
+franka-suite: build  ## issues 11/15: 120 random Simulation 2 scenes x (shipped, eq. 36, paper, sphere HOCBF, C3BF, min-scaling HOCBF, no CBF; shipped and HOCBF at 20 % velocity noise), every body refereed (Dask): out/franka_suite/summary.md
+	$(PY) -m sims.franka.suite --seeds 0-119 --variants shipped nocbf distance_hocbf paper eq36 c3bf min_scaling_hocbf \
+	  --noise 0.2 --noise-for shipped distance_hocbf \
+	  --subset paper=40 eq36=40 c3bf=40 min_scaling_hocbf=20 shipped@0.2=40 distance_hocbf@0.2=40 \
+	  --resume --out $(OUT)/franka_suite
 
 eval-quick: build-core  ## the CI set of the evaluation (4 scenes, 3 noise levels, <= 3 min on 2 cores): out/eval-quick/report.md
 	$(PY) -m sims.eval --quick --out $(OUT)/eval-quick
