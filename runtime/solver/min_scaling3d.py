@@ -286,9 +286,9 @@ class MinScaling3D:
             else:
                 hi = lam
             d = ea[1] - eb[1]
-            dz = -np.linalg.solve(hess, d)  # dz/dλ
-            q = -float(d @ dz)  # −φ'' > 0
-            new = lam + r / q if q > 0 else math.nan
+            dz = _solve_or_none(hess, d)  # −dz/dλ; None where ∇²G_λ is singular (λ at a bound, one face
+            q = float(d @ dz) if dz is not None else math.nan  # of a LogSumExp dominant): then bisect
+            new = lam + r / q if q > 0 else math.nan  # q = −φ'' > 0
             if not lo < new < hi:
                 if new <= lo and lo == 0.0 and 0.0 not in tried:
                     new = 0.0
@@ -297,7 +297,8 @@ class MinScaling3D:
                 else:
                     new = 0.5 * (lo + hi)
             tried.add(new)
-            z = z + dz * (new - lam)
+            if dz is not None:
+                z = z - dz * (new - lam)
             lam = new
         return None
 
@@ -335,6 +336,15 @@ class MinScaling3D:
                 return None
             z, lam, ea, eb, g, merit = zt, lt, ta, tb, gt, mt
         return None
+
+
+def _solve_or_none(a: Array, b: Array) -> Array | None:
+    """a⁻¹b, or None where a is singular or the solution is not finite."""
+    try:
+        x = np.asarray(np.linalg.solve(a, b), dtype=np.float64)
+    except np.linalg.LinAlgError:
+        return None
+    return x if np.isfinite(x).all() else None
 
 
 def _merit(g: Array, r: float, scale: float) -> float:
