@@ -11,6 +11,17 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))
 
+from tiers import SLOW_FUNCTIONS, SLOW_MODULES  # noqa: E402  (needs the path above)
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Mark the slow tier listed in tests/tiers.py (a test may also carry ``@pytest.mark.slow`` itself)."""
+    for item in items:
+        mod = Path(str(item.fspath)).stem
+        fn = getattr(item, "originalname", item.name)
+        if mod in SLOW_MODULES or (mod, fn) in SLOW_FUNCTIONS:
+            item.add_marker(pytest.mark.slow)
+
 
 @pytest.fixture(scope="session")
 def lib():
