@@ -17,7 +17,7 @@ from tiers import SLOW_FUNCTIONS, SLOW_MODULES  # noqa: E402  (needs the path ab
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     """Mark the slow tier listed in tests/tiers.py (a test may also carry ``@pytest.mark.slow`` itself)."""
     for item in items:
-        mod = Path(str(item.fspath)).stem
+        mod = item.path.stem
         fn = getattr(item, "originalname", item.name)
         if mod in SLOW_MODULES or (mod, fn) in SLOW_FUNCTIONS:
             item.add_marker(pytest.mark.slow)
