@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import example, given, settings
+from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.optimize import linprog, minimize
 from scipy.spatial.transform import Rotation
@@ -83,16 +83,20 @@ def test_alpha_against_scipy_and_lp(seed: int) -> None:
     assert lp - delta - 1e-9 <= r.alpha - delta <= lp + 1e-9
 
 
-@settings(max_examples=40, deadline=None)
-@given(st.integers(0, 2**31 - 1), st.sampled_from([5.0, 20.0, 60.0]), st.floats(0.02, 1.0))
-@example(0, 60.0, 1.0)  # found by hypothesis: ∇²G_λ singular in the bracketed outer step (was a LinAlgError)
-def test_containment_hypothesis(seed: int, k: float, spread: float) -> None:
+def _assert_containment(seed: int, k: float, spread: float) -> None:
+    """α*_S − δ ≤ α̃ ≤ α*_S on the seeded random pair (the LP gives α*_S of the boxes themselves)."""
     rng = np.random.default_rng(seed)
     a, ra, pa, b, rb, pb = _scene(rng, spread)
     wa, wb = _rows(a, ra), _rows(b, rb)
     alpha = MinScaling3D().solve(wa, pa, wb, pb, k).alpha - lse_offset3d(6, k)
     lp = _lp_alpha(wa, pa, wb, pb)
     assert lp - lse_offset3d(6, k) - 1e-9 <= alpha <= lp + 1e-9
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.sampled_from([5.0, 20.0, 60.0]), st.floats(0.02, 1.0))
+def test_containment_hypothesis(seed: int, k: float, spread: float) -> None:
+    _assert_containment(seed, k, spread)
 
 
 @pytest.mark.parametrize("seed, k, spread", [(0, 60.0, 1.0), (82587740, 200.0, 0.42570362560718533),
@@ -100,13 +104,8 @@ def test_containment_hypothesis(seed: int, k: float, spread: float) -> None:
                                              (1715841680, 200.0, 0.8806546772894797)])
 def test_singular_outer_hessian_bisects_instead_of_raising(seed: int, k: float, spread: float) -> None:
     """Pairs on which the bracketed outer step met a singular ∇²G_λ (numpy's LinAlgError escaped before):
-    the step bisects λ and the solve meets the containment bound."""
-    rng = np.random.default_rng(seed)
-    a, ra, pa, b, rb, pb = _scene(rng, spread)
-    wa, wb = _rows(a, ra), _rows(b, rb)
-    alpha = MinScaling3D().solve(wa, pa, wb, pb, k).alpha - lse_offset3d(6, k)
-    lp = _lp_alpha(wa, pa, wb, pb)
-    assert lp - lse_offset3d(6, k) - 1e-9 <= alpha <= lp + 1e-9
+    the step bisects λ and the solve meets the containment bound (the first case is hypothesis's find)."""
+    _assert_containment(seed, k, spread)
 
 
 @pytest.mark.parametrize("seed", range(15))
