@@ -127,3 +127,13 @@ def test_record_slices_for_every_obstacle_count(k: int) -> None:
     parts = [flat[c] for c in cuts[:-1]]
     assert [p.size for p in parts] == [2, 2, *([k] * 6), 2 * k] and cuts[-1] == (k, 2)
     assert np.concatenate(parts).tolist() == flat.tolist()  # contiguous, in order, nothing left out
+
+
+def test_reference_shortcut_counts_its_steps() -> None:
+    """The chain's reference link (``_done`` inlined there) counts every step it takes, as the others do."""
+    ctrl = CbfQpController([-1.0, -2.0], [1.0, 2.0], max_constraints=1)
+    for u_ref in ([0.1, 0.2], [0.3, -0.4], [0.0, 0.0]):
+        rec = ctrl.step_evaluations(u_ref, [], None, [], None)  # type: ignore[arg-type]
+        assert rec.status == "reference_feasible"
+    assert ctrl.stats["reference_feasible"] == 3 and sum(v for s, v in ctrl.stats.items()
+                                                          if s != "reference_feasible") == 0
