@@ -193,7 +193,7 @@ STRUCTS: tuple[Struct, ...] = (
         _d("alpha0", "eq. 37 or the constant", 6),
         _d("alpha0_dot", "[1/s]", 6),
         _d("d_min", "exact polygon distance [m]", 6),
-        _d("active", "1.0 iff the row constrains u (eq. 36 trigger and the speed floor)", 6),
+        _d("active", "1.0 iff the row constrains u (eq. 36 trigger or the latch, and the speed floor)", 6),
         _d("lf", "L_f h (eq. 40, alpha0_dot included) [1/s], 0 when inactive", 6),
         _d("slack", "relaxation the applied u needs [1/s] (relaxed link only, else 0)", 6),
         _d("lg", "L_g h [1/s per input unit], 0 when inactive", 24),
@@ -210,6 +210,11 @@ STRUCTS: tuple[Struct, ...] = (
         _p("hi", "const double *", "input upper bounds (m)"),
         _p("out", "double *", "the step", target="step2d_result"),
         _p("rows", "double *", "the obstacles' rows", target="step2d_rows"),
+        _p("imposed", "double *", "(k) or NULL: state of the trigger (runtime/barriers/trigger.py): in, "
+           "nonzero where obstacle j's row was imposed at the previous step (read when latch = 1); out, "
+           "0 not imposed, 1 imposed by eq. 36, 2 imposed by the latch alone"),
+        _d("release_cosine", "latch release: the centroid cosine of eq. 36 must exceed this (latch = 1)"),
+        _d("release_speed", "latch release: the d_min rate must exceed this [m/s] (latch = 1)"),
         _d("gamma", "linear class-K gain of eq. 41 [1/s] (> 0)"),
         _d("rho1", "linear slack weight of the relaxed QP (>= 0)"),
         _d("rho2", "quadratic slack weight of the relaxed QP (>= 0)"),
@@ -219,6 +224,7 @@ STRUCTS: tuple[Struct, ...] = (
         _i("k", "obstacles, 1 <= k <= 6"),
         _i("has_brake", "1: u_brake is the last link; 0: an exhausted chain returns STEP2D_INFEASIBLE"),
         _i("shortcut", "1: u_ref is returned when it satisfies every row and the box"),
+        _i("latch", "0: eq. 36 trigger; 1: the latched trigger (runtime/barriers/trigger.py)"),
     )),
 )
 
@@ -271,7 +277,7 @@ STATUSES: tuple[Status, ...] = (
     Status("HULL2D_NONFINITE", -51, "NonFiniteInputError", "hull2d: NaN or inf coordinate"),
     Status("HULL2D_BAD_TOL", -52, "InvalidParameterError", "hull2d: rel_tol must be finite and >= 0"),
     Status("STEP2D_BAD_SIZE", -60, "InvalidParameterError", "control step: m outside [1, 4] or k outside "
-           "[1, 6]"),
+           "[1, 6], or the latch without its state array"),
     Status("STEP2D_NONFINITE", -61, "NonFiniteInputError", "control step: u_ref or a state rate or input "
            "matrix holds NaN or inf"),
     Status("STEP2D_ROW_NONFINITE", -62, "NonFiniteInputError", "non-finite CBF row (-Gamma(h) - L_f h or "

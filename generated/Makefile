@@ -14,7 +14,7 @@ all: $(OUT)/libdpcbf.so
 
 $(OUT)/libdpcbf.so: $(GEN_SRC) $(DRV_SRC) $(wildcard *.h) $(wildcard $(CSRC)/*.h)
 	$(CC) $(CFLAGS) -I. -I$(CSRC) $(GEN_SRC) $(DRV_SRC) -o $@ $(LIBS)
-	printf '{"stamp_version": 1, "library": "%s", "size": %s, "sha256": "%s", "manifest_hash": "8c34d0c4da9fe0f04b4123e0fe636b5d8a0deeb7f669aaf9bd2e0688008aa08e", "compiler": "%s", "cflags": []}\n' libdpcbf.so $$(wc -c < $@) $$(sha256sum $@ | cut -d' ' -f1) "$(CC)" > $@.stamp.json
+	printf '{"stamp_version": 1, "library": "%s", "size": %s, "sha256": "%s", "manifest_hash": "f751a83a6c31744c0595fac0d10ac19801da533796a9a11e91567e32c2f15a71", "compiler": "%s", "cflags": []}\n' libdpcbf.so $$(wc -c < $@) $$(sha256sum $@ | cut -d' ' -f1) "$(CC)" > $@.stamp.json
 
 clean:
 	rm -f $(OUT)/libdpcbf.so $(OUT)/libdpcbf.so.stamp.json

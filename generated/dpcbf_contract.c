@@ -120,6 +120,9 @@ static const char *const names[] = {
     "step2d_args.hi",
     "step2d_args.out",
     "step2d_args.rows",
+    "step2d_args.imposed",
+    "step2d_args.release_cosine",
+    "step2d_args.release_speed",
     "step2d_args.gamma",
     "step2d_args.rho1",
     "step2d_args.rho2",
@@ -129,6 +132,7 @@ static const char *const names[] = {
     "step2d_args.k",
     "step2d_args.has_brake",
     "step2d_args.shortcut",
+    "step2d_args.latch",
 };
 static const long long layout[][2] = {
     {0, (long long)sizeof(dpcbf_ms_result)},
@@ -244,6 +248,9 @@ static const long long layout[][2] = {
     {(long long)offsetof(dpcbf_step2d_args, hi), (long long)sizeof(((dpcbf_step2d_args *)0)->hi)},
     {(long long)offsetof(dpcbf_step2d_args, out), (long long)sizeof(((dpcbf_step2d_args *)0)->out)},
     {(long long)offsetof(dpcbf_step2d_args, rows), (long long)sizeof(((dpcbf_step2d_args *)0)->rows)},
+    {(long long)offsetof(dpcbf_step2d_args, imposed), (long long)sizeof(((dpcbf_step2d_args *)0)->imposed)},
+    {(long long)offsetof(dpcbf_step2d_args, release_cosine), (long long)sizeof(((dpcbf_step2d_args *)0)->release_cosine)},
+    {(long long)offsetof(dpcbf_step2d_args, release_speed), (long long)sizeof(((dpcbf_step2d_args *)0)->release_speed)},
     {(long long)offsetof(dpcbf_step2d_args, gamma), (long long)sizeof(((dpcbf_step2d_args *)0)->gamma)},
     {(long long)offsetof(dpcbf_step2d_args, rho1), (long long)sizeof(((dpcbf_step2d_args *)0)->rho1)},
     {(long long)offsetof(dpcbf_step2d_args, rho2), (long long)sizeof(((dpcbf_step2d_args *)0)->rho2)},
@@ -253,6 +260,7 @@ static const long long layout[][2] = {
     {(long long)offsetof(dpcbf_step2d_args, k), (long long)sizeof(((dpcbf_step2d_args *)0)->k)},
     {(long long)offsetof(dpcbf_step2d_args, has_brake), (long long)sizeof(((dpcbf_step2d_args *)0)->has_brake)},
     {(long long)offsetof(dpcbf_step2d_args, shortcut), (long long)sizeof(((dpcbf_step2d_args *)0)->shortcut)},
+    {(long long)offsetof(dpcbf_step2d_args, latch), (long long)sizeof(((dpcbf_step2d_args *)0)->latch)},
 };
 
 const char *dpcbf_contract_layout(int i, long long *offset, long long *size) {

@@ -38,7 +38,7 @@ typedef enum {
     DPCBF_HULL2D_BAD_COUNT = -50, /* hull2d: point count outside [1, HULL2D_MAX] */
     DPCBF_HULL2D_NONFINITE = -51, /* hull2d: NaN or inf coordinate */
     DPCBF_HULL2D_BAD_TOL = -52, /* hull2d: rel_tol must be finite and >= 0 */
-    DPCBF_STEP2D_BAD_SIZE = -60, /* control step: m outside [1, 4] or k outside [1, 6] */
+    DPCBF_STEP2D_BAD_SIZE = -60, /* control step: m outside [1, 4] or k outside [1, 6], or the latch without its state array */
     DPCBF_STEP2D_NONFINITE = -61, /* control step: u_ref or a state rate or input matrix holds NaN or inf */
     DPCBF_STEP2D_ROW_NONFINITE = -62, /* non-finite CBF row (-Gamma(h) - L_f h or L_g h) */
     DPCBF_STEP2D_INFEASIBLE = -63, /* no input satisfies the CBF rows (QP and slack relaxation failed, or a violated row has no control authority) and no braking input was given; pass u_brake */
@@ -194,7 +194,7 @@ typedef struct {
     double alpha0[6]; /* eq. 37 or the constant */
     double alpha0_dot[6]; /* [1/s] */
     double d_min[6]; /* exact polygon distance [m] */
-    double active[6]; /* 1.0 iff the row constrains u (eq. 36 trigger and the speed floor) */
+    double active[6]; /* 1.0 iff the row constrains u (eq. 36 trigger or the latch, and the speed floor) */
     double lf[6]; /* L_f h (eq. 40, alpha0_dot included) [1/s], 0 when inactive */
     double slack[6]; /* relaxation the applied u needs [1/s] (relaxed link only, else 0) */
     double lg[24]; /* L_g h [1/s per input unit], 0 when inactive */
@@ -210,6 +210,9 @@ typedef struct {
     const double *hi; /* input upper bounds (m) */
     dpcbf_step2d_result *out; /* the step */
     dpcbf_step2d_rows *rows; /* the obstacles' rows */
+    double *imposed; /* (k) or NULL: state of the trigger (runtime/barriers/trigger.py): in, nonzero where obstacle j's row was imposed at the previous step (read when latch = 1); out, 0 not imposed, 1 imposed by eq. 36, 2 imposed by the latch alone */
+    double release_cosine; /* latch release: the centroid cosine of eq. 36 must exceed this (latch = 1) */
+    double release_speed; /* latch release: the d_min rate must exceed this [m/s] (latch = 1) */
     double gamma; /* linear class-K gain of eq. 41 [1/s] (> 0) */
     double rho1; /* linear slack weight of the relaxed QP (>= 0) */
     double rho2; /* quadratic slack weight of the relaxed QP (>= 0) */
@@ -219,6 +222,7 @@ typedef struct {
     int k; /* obstacles, 1 <= k <= 6 */
     int has_brake; /* 1: u_brake is the last link; 0: an exhausted chain returns STEP2D_INFEASIBLE */
     int shortcut; /* 1: u_ref is returned when it satisfies every row and the box */
+    int latch; /* 0: eq. 36 trigger; 1: the latched trigger (runtime/barriers/trigger.py) */
 } dpcbf_step2d_args;
 
 /* Hand-written drivers (codegen/csrc). */

@@ -131,4 +131,8 @@ def test_quick_run_hooks_report_or_record(quick_run):
     nat = res["native_step"]
     assert "c" in nat, nat.get("error")
     assert nat["parity"]["max_abs_du_c_vs_python_exact"] <= 1e-9 and nat["parity"]["same_statuses"]
-    assert {t["name"] for t in nat["targets"]} >= {"one-call C path, p99 / median"}
+    shipped = nat["shipped"]
+    assert shipped["trigger"] == "latched" and shipped["parity"]["same_statuses"]
+    assert shipped["parity"]["max_abs_du_c_vs_python_exact"] <= 1e-9
+    names = {t["name"] for t in nat["targets"]}
+    assert "one-call C path (shipped), step_input, u only, p99 / median" in names and len(names) == 8

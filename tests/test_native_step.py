@@ -9,6 +9,7 @@ normalised); ``feasible_inexact`` steps of OSQP have no exact counterpart and ar
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections import Counter
 from typing import Any
@@ -30,6 +31,8 @@ from sims.mobile.simulate import default_barrier, make_controller, simulate
 from sims.mobile.unicycle import barrier_rates, body_state
 
 SCENES = [PAPER_SCENARIO, PAPER_SCENARIO.with_name("headon.json")]
+#: the latched trigger in C: the shipped scene (latch and certified backup) and the latched head-on case
+LATCHED = [DEFAULT_SCENARIO, PAPER_SCENARIO.with_name("headon_latched.json")]
 PARITY = 1e-9
 #: |Δu| allowed against OSQP (eps_abs = eps_rel = 1e-6 on normalised rows; the relaxed QP's slack cost
 #: scales the dual residual by ρ ~ 1e3).
@@ -37,26 +40,41 @@ OSQP_DU = {"optimal": 1e-4, "relaxed": 1e-3, "reference_feasible": 0.0, "brake":
 FIELDS = ("u", "h", "alpha", "alpha0", "d_min", "lf", "lg", "slack")
 
 
+def _twin(b: Any) -> Any:
+    """A latch of its own over the same barrier (a latch holds one loop's state), or ``b`` itself."""
+    if isinstance(b, LatchedBarrier):
+        return LatchedBarrier(b.barrier, b.schedule, b.release_cosine, b.release_speed, mode=b.mode)
+    return b
+
+
+def _latch_states(bars: list[Any]) -> list[tuple[bool, bool]]:
+    return [(b.imposed, b.latched_only) for b in bars if isinstance(b, LatchedBarrier)]
+
+
 class Shadow:
     """A controller for :func:`simulate`: the Python path drives the run; the C step is called on the same
-    inputs at every step and both records are kept."""
+    inputs at every step (with latches of its own) and both records and latch states are kept."""
 
     def __init__(self, sc: Any, solver: str) -> None:
         self.sc, self.solver = sc, solver
         self.pairs: list[tuple[Any, Any]] = []
+        self.latches: list[tuple[list[tuple[bool, bool]], list[tuple[bool, bool]]]] = []
 
     def __call__(self, barriers: list[Any]) -> Shadow:
+        self.ref_bars, self.own = list(barriers), [_twin(b) for b in barriers]
         self.ref = make_controller(self.sc, barriers, self.solver)
-        self.native = make_controller(self.sc, barriers, "native")
+        self.native = make_controller(self.sc, self.own, "native")
         return self
 
     @property
     def stats(self) -> dict[str, int]:
         return self.ref.stats  # type: ignore[no-any-return]
 
-    def step(self, *args: Any, **kwargs: Any) -> Any:
-        ref = self.ref.step(*args, **kwargs)
-        self.pairs.append((ref, self.native.step(*args, **kwargs)))
+    def step(self, u_ref: Any, ego: Any, drift: Any, inp: Any, terms: list[Any], **kwargs: Any) -> Any:
+        ref = self.ref.step(u_ref, ego, drift, inp, terms, **kwargs)
+        own = [dataclasses.replace(t, barrier=b) for t, b in zip(terms, self.own, strict=True)]
+        self.pairs.append((ref, self.native.step(u_ref, ego, drift, inp, own, **kwargs)))
+        self.latches.append((_latch_states(self.ref_bars), _latch_states(self.own)))
         return ref
 
 
@@ -68,7 +86,7 @@ def _diff(a: Any, b: Any, name: str) -> float:
     return float(np.max(np.abs(d), initial=0.0))
 
 
-@pytest.fixture(scope="module", params=SCENES, ids=lambda p: p.stem)
+@pytest.fixture(scope="module", params=SCENES + LATCHED, ids=lambda p: p.stem)
 def exact_run(request: Any) -> tuple[Shadow, Any]:
     sc = load_scenario(request.param)
     sh = Shadow(sc, "exact")
@@ -96,6 +114,12 @@ def test_c_step_equals_exact_python_path_on_shipped_scenes(exact_run: tuple[Shad
             worst[f] = max(worst[f], _diff(ref, nat, f))
         assert math.isclose(nat.max_violation, ref.max_violation, rel_tol=0.0, abs_tol=PARITY), i
     assert all(v <= PARITY for v in worst.values()), worst
+    states = sh.latches
+    assert all(py == c for py, c in states), next(i for i, (py, c) in enumerate(states) if py != c)
+    if sh.sc.trigger.mode == "latched":  # the latch alone imposes rows at some steps: it matters here
+        assert sum(only for py, _ in states for _, only in py) > 20
+    else:
+        assert states[0] == ([], [])
 
 
 def test_c_step_against_shipped_osqp_path(osqp_run: Shadow) -> None:
@@ -114,8 +138,9 @@ def test_c_step_against_shipped_osqp_path(osqp_run: Shadow) -> None:
     assert len(inexact) <= len(pairs) // 100, len(inexact)
 
 
-def test_closed_loop_on_c_path_equals_exact_python_path() -> None:
-    sc = load_scenario(PAPER_SCENARIO, duration=12.0)
+@pytest.mark.parametrize("path", [PAPER_SCENARIO, DEFAULT_SCENARIO], ids=lambda p: p.stem)
+def test_closed_loop_on_c_path_equals_exact_python_path(path: Any) -> None:
+    sc = load_scenario(path, duration=12.0)  # scenario.json: the latch in C, the backup in Python
     runs = {s: simulate(_with_solver(sc, s)) for s in ("exact", "native")}
     assert runs["native"].status == runs["exact"].status
     assert np.max(np.abs(runs["native"].u - runs["exact"].u)) <= PARITY
@@ -162,6 +187,74 @@ def test_c_step_equals_exact_python_path_on_random_states(lib: Any, rng: np.rand
                 assert _diff(a, b_, f) <= PARITY, f
             seen[a.status] += 1
     assert min(seen[s] for s in ("reference_feasible", "optimal", "relaxed")) > 30, seen
+
+
+def test_latched_c_step_equals_exact_python_path_on_random_walks(lib: Any, rng: np.random.Generator) -> None:
+    """Random walks of the robot and 1–3 obstacles (so a latch's state carries from step to step) under
+    random release rules: every step's record and every latch state equal the Python path's."""
+    from runtime.barriers.barrier import BodyRates
+
+    seen: Counter[str] = Counter()
+    for _ in range(10):
+        k = int(rng.integers(1, 4))
+        sched = Alpha0Schedule(float(rng.uniform(0.2, 2.0)), 0.05)
+        rule = (float(rng.uniform(-0.5, 0.9)), float(rng.uniform(0.0, 0.3)))
+        inner = [DirectionalProjectionCbf2D(rectangle(3.0, 2.0), rectangle(*rng.uniform(0.5, 3.0, size=2)),
+                                            sched, 0.05, gradients="always", library=lib) for _ in range(k)]
+        py_bars = [LatchedBarrier(b, sched, *rule) for b in inner]
+        c_bars = [LatchedBarrier(b, sched, *rule) for b in inner]
+        py = CbfQpController([-1.0, -2.0], [1.0, 2.0], max_constraints=k, qp_solver="exact")
+        c = NativeCbfStep2D(c_bars, [-1.0, -2.0], [1.0, 2.0], library=lib)
+        s = np.array([0.0, 0.0, rng.uniform(-math.pi, math.pi), 1.0])
+        pos = rng.normal(scale=6.0, size=(k, 2))
+        vel = rng.normal(scale=0.8, size=(k, 2))
+        for _ in range(80):
+            s = s + np.array([*rng.normal(scale=0.1, size=2), rng.normal(scale=0.05), rng.normal(scale=0.1)])
+            pos = pos + 0.1 * vel
+            terms = {"py": [], "c": []}
+            for j in range(k):
+                st = BodyState(pos[j].copy(), float(math.atan2(vel[j, 1], vel[j, 0])), vel[j].copy())
+                rates = BodyRates(vel[j].copy(), np.zeros(1), rng.normal(scale=0.1, size=2))
+                for key, bars in (("py", py_bars), ("c", c_bars)):
+                    terms[key].append(ObstacleTerm(bars[j], st, rates, {"heading_rate_a": 0.0}))
+            drift, inp = barrier_rates(s)
+            ur = rng.normal(scale=1.0, size=2)
+            a = py.step(ur, body_state(s), drift, inp, terms["py"], u_brake=np.zeros(2))
+            b_ = c.step(ur, body_state(s), drift, inp, terms["c"], u_brake=np.zeros(2))
+            assert a.status == b_.status
+            assert np.array_equal(a.active, b_.active)
+            for f in FIELDS:
+                assert _diff(a, b_, f) <= PARITY, f
+            assert _latch_states(py_bars) == _latch_states(c_bars)
+            seen[a.status] += 1
+            seen["latched_only"] += sum(b.latched_only for b in py_bars)
+            seen["released"] += sum(not b.imposed for b in py_bars)
+    assert seen["optimal"] > 20 and seen["latched_only"] > 50 and seen["released"] > 50, seen
+
+
+def test_step_input_is_step_without_its_record(paper_step: tuple[Any, ...], lib: Any) -> None:
+    ctrl, bars, s, terms, drift, inp = paper_step
+    twin = NativeCbfStep2D(bars, ctrl.u_min, ctrl.u_max, weights=ctrl.W, gamma=ctrl._driver.args.gamma,
+                           library=lib)
+    with pytest.raises(InvalidParameterError):
+        twin.last_record()  # no step yet
+    ego = body_state(s)
+    for ur in (np.array([0.1, 0.2]), np.array([0.0, 2.0]), np.array([-0.3, -1.0])):
+        rec = ctrl.step(ur, ego, drift, inp, terms)
+        u = twin.step_input(ur, ego, drift, inp, terms)
+        assert np.array_equal(u, rec.u)
+        later = twin.last_record()
+        assert later.status == rec.status and later.total_time > 0.0
+        for f in FIELDS + ("active", "alpha0"):
+            assert _diff(rec, later, f) == 0.0, f
+        assert later.max_violation == rec.max_violation
+        u[0] = 99.0  # the returned input is the caller's copy
+        assert twin.last_record().u[0] != 99.0
+    assert sum(v for key, v in twin.stats.items() if key != "hard_failures") == 3  # step_input counts
+    with pytest.raises(NonFiniteInputError):
+        twin.step_input(np.array([np.nan, 0.0]), ego, drift, inp, terms)
+    with pytest.raises(InvalidParameterError):
+        twin.last_record()  # the last call raised: no record of it
 
 
 @pytest.mark.parametrize("m", [1, 3])
@@ -323,7 +416,12 @@ def test_bad_setup_raises_typed_errors(paper_step: tuple[Any, ...], lib: Any) ->
     box = ([-1.0, -2.0], [1.0, 2.0])
     latched = default_barrier(load_scenario(DEFAULT_SCENARIO), 0)  # scenario.json: the latched trigger
     assert isinstance(latched, LatchedBarrier)
-    for bad in ([latched], [], bars * 4, tuple(bars)[:0]):
+    NativeCbfStep2D([latched], *box, library=lib)  # a latch over a DP-CBF is supported
+    other_rule = LatchedBarrier(latched.barrier, latched.schedule, 0.1, 0.0)
+    centroid = LatchedBarrier(latched.barrier, latched.schedule, latched.release_cosine,
+                              latched.release_speed, mode="centroid")
+    mixed = ([latched, bars[0]], [latched, other_rule], [latched, centroid])
+    for bad in (*mixed, [], bars * 4, tuple(bars)[:0]):
         with pytest.raises(InvalidParameterError):
             NativeCbfStep2D(bad, *box, library=lib)
     with pytest.raises(InvalidParameterError):

@@ -1,5 +1,5 @@
 /* The whole CBF-QP control step of a planar body among k obstacles in one call (issue 12 item 3): every
- * obstacle's 2D DP-CBF (dp2d_call: eqs. 36-38, 42), the Lie derivatives (eq. 40), the normalised rows of
+ * obstacle's 2D DP-CBF (dp2d_call: eqs. 36-38, 42) with eq. 36's trigger or the latch, the Lie derivatives (eq. 40), the normalised rows of
  * eq. 41 and the fallback chain (reference_feasible -> optimal -> relaxed -> brake) with the exact dense QP
  * of dense_qp.c. Mirrors runtime/control/native_step.py's reference, CbfQpController(qp_solver="exact"):
  * runtime/barriers/cbf2d.py (record, speed floor, couple_heading_rate), runtime/barriers/barrier.py
@@ -67,7 +67,30 @@ typedef struct {
     double far_rhs[K_MAX], dead_rhs[K_MAX];
 } Problem;
 
-/* One obstacle's barrier into its row record, with L_f h and L_g h when active. */
+/* <x_rel, v_rel> / (|x_rel| |v_rel|) of eq. 36 (runtime/barriers/trigger.py centroid_cosine); 1 if undefined. */
+static double centroid_cosine(const double *xs) {
+    double x0 = xs[6] - xs[0], x1 = xs[7] - xs[1], v0 = xs[9] - xs[3], v1 = xs[10] - xs[4];
+    double den = sqrt(x0 * x0 + x1 * x1) * sqrt(v0 * v0 + v1 * v1);
+    return den > 0.0 ? (x0 * v0 + x1 * v1) / den : 1.0;
+}
+
+/* d_min rate [m/s] from alpha0_dot = -tau e^(-tau d_min) d_min' (eq. 37; trigger.py distance_rate). */
+static double distance_rate(const DP_SYM(dp2d_args) *bar, const DP_SYM(dp2d_result) *res) {
+    if (bar->alpha0_mode != 0 || res->d_min <= 0.0) return 0.0;
+    double scale = bar->tau * exp(-bar->tau * res->d_min);
+    return scale > 0.0 ? -res->alpha0_dot / scale : 0.0;
+}
+
+/* Whether the latch imposes the row although eq. 36 does not (trigger.py extended_trigger). */
+static int latch_imposes(const DP_SYM(step2d_args) *a, int j, const double *xs, const DP_SYM(dp2d_args) *bar,
+                         const DP_SYM(dp2d_result) *res) {
+    double d_rate = distance_rate(bar, res);
+    if (d_rate < 0.0) return 1;
+    return a->imposed[j] != 0.0 && !(centroid_cosine(xs) > a->release_cosine && d_rate > a->release_speed);
+}
+
+/* One obstacle's barrier into its row record, with L_f h and L_g h when active; with the latch, its state
+ * a->imposed[j] is updated here (as LatchedBarrier.evaluate does, obstacle by obstacle). */
 static int barrier_row(const DP_SYM(step2d_args) *a, int j, const double *x, Row *row) {
     int m = a->m;
     const double *ego = x + 2 * m, *drift_a = ego + 5, *in = drift_a + 5;
@@ -83,6 +106,9 @@ static int barrier_row(const DP_SYM(step2d_args) *a, int j, const double *x, Row
     int below = res.speed < bar.v_floor; /* speed floor: alpha = h = +inf, inactive, no gradients */
     double alpha = below ? INFINITY : res.alpha;
     int active = !below && res.active != 0.0;
+    int latched = a->latch && !active && isfinite(alpha) && latch_imposes(a, j, xs, &bar, &res);
+    if (latched) active = 1;
+    if (a->imposed) a->imposed[j] = active ? (latched ? 2.0 : 1.0) : 0.0;
     memset(row, 0, sizeof *row);
     row->h = alpha - res.alpha0;
     row->alpha = alpha;
@@ -247,7 +273,7 @@ static void scatter(const Row *rows, int k, int m, DP_SYM(step2d_rows) *out) {
 int DP_SYM(step2d_call)(const DP_SYM(step2d_args) *a) {
     DP_SYM(step2d_result) *out = a->out;
     int m = a->m, k = a->k;
-    if (m < 1 || m > DQP_M_MAX || k < 1 || k > K_MAX) return DPCBF_STEP2D_BAD_SIZE;
+    if (m < 1 || m > DQP_M_MAX || k < 1 || k > K_MAX || (a->latch && !a->imposed)) return DPCBF_STEP2D_BAD_SIZE;
     memset(out, 0, sizeof *out);
     out->failed = -1.0;
     const double *x = a->x, *rates = x + 2 * m + 5;

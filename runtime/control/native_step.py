@@ -8,14 +8,16 @@ The tested reference is the Python path :class:`~runtime.control.controller.CbfQ
 the C solver's operation-for-operation twin). Against the default OSQP path the inputs agree to OSQP's
 tolerances (eps 1e-6), and ``feasible_inexact`` cannot occur here.
 
-Supported: :class:`~runtime.barriers.cbf2d.DirectionalProjectionCbf2D` barriers (eq. 36 trigger; the latched
-trigger of :mod:`runtime.barriers.trigger` keeps state in Python and is rejected), a linear Γ(h) = γh, at most
-4 inputs and 6 obstacles. NumPy and ctypes only.
+Supported: :class:`~runtime.barriers.cbf2d.DirectionalProjectionCbf2D` barriers with eq. 36's trigger, or
+all of them wrapped in :class:`~runtime.barriers.trigger.LatchedBarrier` (the latched trigger, evaluated in C
+by the same rule; the latches stay the owners of their state: it is read before and written back after each
+call), a linear Γ(h) = γh, at most 4 inputs and 6 obstacles. NumPy and ctypes only.
 """
 
 from __future__ import annotations
 
 import ctypes as C
+import struct
 import time
 from collections.abc import Sequence
 from typing import Any
@@ -26,6 +28,7 @@ from runtime.barriers.abi import driver_error
 from runtime.barriers.barrier import Array, BodyRates, fast_record
 from runtime.barriers.cbf2d import DirectionalProjectionCbf2D
 from runtime.barriers.native import NativeDriver
+from runtime.barriers.trigger import LatchedBarrier
 from runtime.control import dense_qp, params
 from runtime.control.class_k import linear_gamma
 from runtime.control.records import STATUSES, BodyState, ObstacleTerm, StepRecord
@@ -55,8 +58,10 @@ class NativeCbfStep2D:
 
     Parameters
     ----------
-    barriers : sequence of DirectionalProjectionCbf2D
-        One barrier per obstacle (1 … 6), in the order the obstacles are passed to :meth:`step`.
+    barriers : sequence of DirectionalProjectionCbf2D or of LatchedBarrier
+        One barrier per obstacle (1 … 6), in the order the obstacles are passed to :meth:`step`: all plain
+        (eq. 36), or all latches over a ``DirectionalProjectionCbf2D`` with one release rule (the same
+        ``mode``, ``release_cosine`` and ``release_speed``).
     u_min, u_max : (m,) array_like
         Input box (m ≤ 4), as for ``CbfQpController``.
     weights, slack_linear, slack_quadratic, accept_tol, lg_floor, shortcut_reference
@@ -90,10 +95,7 @@ class NativeCbfStep2D:
             raise InvalidParameterError(f"the one-call step takes 1 … {dense_qp.R_MAX} barriers (a list) and "
                                         f"at most {dense_qp.M_MAX} inputs", m=m,
                                         barriers=None if bars is None else len(bars))
-        for j, b in enumerate(bars):
-            if type(b) is not DirectionalProjectionCbf2D:
-                raise InvalidParameterError("the one-call step supports DirectionalProjectionCbf2D barriers "
-                                            "(eq. 36 trigger) only", obstacle=j, barrier=type(b).__name__)
+        inner, self._latches, latch = _unwrap(bars)
         self.k = k = len(bars)
         self.W = params.weight_matrix(weights, m)
         linear_gamma(gamma)  # the checks and message of CbfQpController
@@ -103,20 +105,22 @@ class NativeCbfStep2D:
             raise InvalidParameterError("slack_linear and slack_quadratic must not both be 0",
                                         slack_linear=0.0, slack_quadratic=0.0)
         self._barriers = bars
-        self._couple = [1.0 if b._couple else 0.0 for b in bars]
+        self._couple = [1.0 if b._couple else 0.0 for b in inner]
         lib = library_arg(library)
-        for j, b in enumerate(bars):
+        for j, b in enumerate(inner):
             if b.n_max != lib.n_max or b._args.__class__ is not Dp2dArgs:
                 raise InvalidParameterError("barrier built for another library (n_max or contract differ)",
                                             obstacle=j, n_max=b.n_max, library_n_max=lib.n_max)
         self._driver = NativeDriver(lib, "step2d", Step2dArgs)
         self._cfn, self._cptr = self._driver.bound_call()
         self._bars = (Dp2dArgs * k)()
-        for j, b in enumerate(bars):
+        for j, b in enumerate(inner):
             self._bars[j] = b._args  # a copy: pointers into the barrier's shape buffers (kept alive by it)
         self._n_head = 7 * m + 10
         self._nx = self._n_head + OBS_SIZE * k
-        self._x: Any = (C.c_double * self._nx)()  # converts on assignment: a string is a TypeError
+        self._x: Any = (C.c_double * self._nx)()
+        # one pack_into per step; a value that is not a real number is a struct.error (never parsed)
+        self._fill = struct.Struct(f"{self._nx}d").pack_into
         self._w = np.ascontiguousarray(self.W, dtype=float).ravel().copy()
         self._lo, self._hi = self.u_min.copy(), self.u_max.copy()
         # the result and the rows in one buffer: one copy per step, the record's arrays are slices of it
@@ -137,11 +141,17 @@ class NativeCbfStep2D:
         a.lg_floor = params.non_negative("lg_floor", lg_floor)
         a.accept_tol = params.non_negative("accept_tol", accept_tol)
         a.m, a.k, a.shortcut = m, k, 1 if shortcut_reference else 0
+        self._imposed: Any = (C.c_double * k)()  # the latch's state, in and out (step2d_args.imposed)
+        a.imposed = C.addressof(self._imposed)
+        if latch is not None:
+            a.latch, a.release_cosine, a.release_speed = 1, latch.release_cosine, latch.release_speed
         self._zero = [0.0] * m
         #: C seconds of the last step (barriers and Lie derivatives + rows and chain), timed inside the call.
         self.c_time = 0.0
         self._counts: dict[str, int] = {s: 0 for s in STATUSES}
         self._hard_failures = 0
+        self._status = STATUSES[0]
+        self._last_total: float | None = None  # total_time of the last completed step (None: none)
 
     @property
     def stats(self) -> dict[str, int]:
@@ -166,31 +176,77 @@ class NativeCbfStep2D:
             The chain is exhausted and no ``u_brake`` was given.
         """
         t0 = time.perf_counter()
-        m = self.m
+        self._run(u_ref, ego, ego_drift, ego_input, obstacles, u_brake)
+        rec = self._record(None, t0)
+        self._last_total = rec.total_time
+        return rec
+
+    def step_input(self, u_ref: Sequence[float] | Array, ego: BodyState, ego_drift: BodyRates,
+                   ego_input: BodyRates, obstacles: Sequence[ObstacleTerm], *,
+                   u_brake: Sequence[float] | Array | None = None) -> Array:
+        """:meth:`step` without building its record: the applied input u (m,) only, for a real-time loop.
+
+        The same C call, checks, errors, latch updates and ``stats`` as :meth:`step`; the record of this
+        step is :meth:`last_record` (built on demand, its ``total_time`` is this call's).
+        """
+        t0 = time.perf_counter()
+        self._run(u_ref, ego, ego_drift, ego_input, obstacles, u_brake)
+        u: Array = self._out[_I_U:_I_U + self.m].copy()
+        self._last_total = time.perf_counter() - t0
+        return u
+
+    def last_record(self) -> StepRecord:
+        """The record of the last successful :meth:`step_input` (or :meth:`step`) call.
+
+        Raises
+        ------
+        InvalidParameterError
+            No step has succeeded yet, or the last call raised (its buffers are not a step's result).
+        """
+        if self._last_total is None:
+            raise InvalidParameterError("no completed step to report: call step_input first")
+        return self._record(self._last_total)
+
+    def _run(self, u_ref: Any, ego: BodyState, drift: BodyRates, inp: BodyRates,
+             obstacles: Sequence[ObstacleTerm], u_brake: Any) -> None:
+        """Pack, read the latches, call C, write the latches back, count the status (the step's work)."""
+        self._last_total = None
         try:
-            self._x[:] = self._pack(u_ref, ego, ego_drift, ego_input, obstacles, u_brake)
-        except (TypeError, ValueError, AttributeError, IndexError):
+            self._fill(self._x, 0, *self._pack(u_ref, ego, drift, inp, obstacles, u_brake))
+        except (TypeError, ValueError, AttributeError, IndexError, struct.error):
             raise self._input_error(u_ref, ego, obstacles) from None
-        st = self._cfn(self._cptr)
+        latches = self._latches
+        if latches:
+            self._imposed[:] = [1.0 if b.imposed else 0.0 for b in latches]
+            st = self._cfn(self._cptr)
+            for b, v in zip(latches, self._imposed[:], strict=True):  # C writes up to a failing obstacle
+                b.imposed, b.latched_only = v != 0.0, v == 2.0
+        else:
+            st = self._cfn(self._cptr)
         if st:
             raise self._error(st)
-        buf = self._buf.copy()
-        out = buf[:_OUT_SIZE].tolist()
-        sh, sa, sa0, sd, sact, slf, ssl = self._slices
-        status = STATUSES[int(out[_I_LINK])]
+        out = self._out
+        self._status = status = STATUSES[int(out[_I_LINK])]
         self._counts[status] += 1
         if out[_I_HARD]:
             self._hard_failures += 1
-        tb = out[_I_TB]
+
+    def _record(self, total: float | None, t0: float = 0.0) -> StepRecord:
+        """The StepRecord of the last call, from a copy of the result buffer; ``total_time`` is ``total``
+        or, when that is None, the time since ``t0`` (the record included)."""
+        m = self.m
+        buf = self._buf.copy()
+        tb, tq, viol = buf.item(_I_TB), buf.item(_I_TQ), buf.item(_I_VIOL)
+        sh, sa, sa0, sd, sact, slf, ssl = self._slices
         rec = {
-            "u": buf[_I_U:_I_U + m], "u_ref": buf[_I_UREF:_I_UREF + m], "status": status, "iterations": 0,
-            "h": buf[sh], "alpha": buf[sa], "alpha0": buf[sa0], "d_min": buf[sd],
-            "active": buf[sact].astype(bool), "lf": buf[slf], "slack": buf[ssl],
-            "lg": buf[self._lg].reshape(self.k, m), "max_violation": out[_I_VIOL], "barrier_time": tb,
+            "u": buf[_I_U:_I_U + m], "u_ref": buf[_I_UREF:_I_UREF + m], "status": self._status,
+            "iterations": 0, "h": buf[sh], "alpha": buf[sa], "alpha0": buf[sa0], "d_min": buf[sd],
+            "active": buf[sact] != 0.0, "lf": buf[slf], "slack": buf[ssl],
+            "lg": buf[self._lg].reshape(self.k, m), "max_violation": viol, "barrier_time": tb,
         }
-        self.c_time = tb + out[_I_TQ]
-        total = time.perf_counter() - t0
-        rec["qp_time"], rec["total_time"] = total - tb, total
+        self.c_time = tb + tq
+        t = time.perf_counter() - t0 if total is None else total
+        rec["qp_time"], rec["total_time"] = t - tb, t
         return fast_record(StepRecord, rec)
 
     def _pack(self, u_ref: Any, ego: BodyState, drift: BodyRates, inp: BodyRates,
@@ -259,3 +315,22 @@ class NativeCbfStep2D:
                        u_ref=self._x[:self.m])
         return driver_error("step2d", status, ctx)
 
+
+def _unwrap(bars: list[Any]) -> tuple[list[DirectionalProjectionCbf2D], list[LatchedBarrier], Any]:
+    """The DP-CBFs under ``bars``, the latches (empty for plain barriers) and the latch whose release rule
+    the C step applies (None for eq. 36: plain barriers, or latches in ``"centroid"`` mode)."""
+    latches = [b for b in bars if isinstance(b, LatchedBarrier)]
+    if latches and len(latches) != len(bars):
+        raise InvalidParameterError("the one-call step takes plain barriers or latches, not both",
+                                    latched=len(latches), barriers=len(bars))
+    inner = [b.barrier for b in latches] if latches else bars
+    for j, b in enumerate(inner):
+        if type(b) is not DirectionalProjectionCbf2D:
+            raise InvalidParameterError("the one-call step supports DirectionalProjectionCbf2D barriers, "
+                                        "plain or in a LatchedBarrier", obstacle=j, barrier=type(b).__name__)
+    rules = {(b.mode, b.release_cosine, b.release_speed) for b in latches}
+    if len(rules) > 1:
+        raise InvalidParameterError("the latches must share one release rule (mode, release_cosine, "
+                                    "release_speed)", rules=sorted(rules))
+    first = latches[0] if latches else None
+    return inner, latches, first if first is not None and first.mode == "latched" else None
