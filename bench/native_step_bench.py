@@ -3,8 +3,9 @@ item 3).
 
 Two scenes are run closed-loop with each controller of :func:`sims.mobile.simulate.make_controller`:
 ``paper`` (``sims/mobile/paper.json``: the DP-CBF-QP alone, eq. 36's trigger) and ``shipped``
-(``sims/mobile/scenario.json``: the latched trigger, evaluated in C on the C path, and the certified backup,
-a Python filter after the controller on every path). The paths:
+(``sims/mobile/scenario.json``: the latched trigger, evaluated in C on the C paths, and the certified backup
+after the controller: NumPy on the Python paths, ``backup.solver = "native"``, one C call, on the C paths).
+The paths:
 
 * ``python`` — ``CbfQpController`` with OSQP, the shipped path (Python barriers, Lie derivatives, rows and
   fallback chain; OSQP for the QP);
@@ -18,8 +19,9 @@ a Python filter after the controller on every path). The paths:
 The paths are run alternately, ``rounds`` times each; a path's per-step time is the controller call timed
 around it (input marshalling and the record included where the call builds one; plant, pymunk, logging and
 the backup excluded). On the C path the time inside the C call (timed in C) is reported too, and on the
-shipped scene the backup's own time per step. Parity: max |Δu| between the C and the exact Python runs (the
-same closed loop when every step agrees) and their status counts.
+shipped scene the backup's own time per step and the whole step (controller and backup) of every path.
+Parity: max |Δu| between the C and the exact Python runs (the same closed loop when every step agrees),
+their status counts and, with the backup, its status at every step.
 """
 
 from __future__ import annotations
@@ -100,22 +102,28 @@ def bench_scene(name: str, duration: float, rounds: int) -> dict[str, Any]:
     walls: dict[str, list[float]] = {p: [] for p in PATHS}
     c_in: list[float] = []
     c_qp: list[float] = []
-    backup: list[float] = []
+    backup: dict[str, list[float]] = {"numpy": [], "native": []}
+    whole: dict[str, list[float]] = {p: [] for p in PATHS}
     last: dict[str, Any] = {}
+    gated = base.backup.mode != "off"
     for _ in range(rounds):
         for path, solver in PATHS.items():
-            sc = dataclasses.replace(base, qp=dataclasses.replace(base.qp, solver=solver))
+            solver_b = "native" if path.startswith("c") else "numpy"
+            sc = dataclasses.replace(base, qp=dataclasses.replace(base.qp, solver=solver),
+                                     backup=dataclasses.replace(base.backup, solver=solver_b))
             timer = _Timer(sc, path)
             res = simulate(sc, controller=timer)
             times[path] += timer.times
             walls[path].append(res.wall_time)
             stats[path] = res.controller_stats  # per run; identical across rounds (deterministic)
             last[path] = res
+            if gated:
+                whole[path] += res.total_time.tolist()
+                if path in ("python", "c"):
+                    backup[solver_b] += (res.total_time - np.asarray(timer.rec_total)).tolist()
             if path == "c":
                 c_in += timer.c_times
                 c_qp += timer.qp_optimal
-                if base.backup.mode != "off":
-                    backup += (res.total_time - np.asarray(timer.rec_total)).tolist()
     out: dict[str, Any] = {"scenario": "paper.json" if name == "paper" else "scenario.json",
                            "trigger": base.trigger.mode, "backup": base.backup.mode,
                            "steps_per_run": base.steps}
@@ -124,16 +132,22 @@ def bench_scene(name: str, duration: float, rounds: int) -> dict[str, Any]:
     out["c"]["inside_c_call"] = _summary(c_in)
     if c_qp:
         out["c"]["inside_c_qp_optimal_steps"] = _summary(c_qp)
-    if backup:
-        out["backup_per_step"] = _summary(backup)
     c, ci, ex = last["c"], last["c_input"], last["python_exact"]
     out["parity"] = {"max_abs_du_c_vs_python_exact": float(np.max(np.abs(c.u - ex.u))),
                      "max_abs_du_c_input_vs_c": float(np.max(np.abs(ci.u - c.u))),
                      "same_statuses": c.status == ex.status == ci.status,
                      "max_abs_du_c_vs_python_osqp": float(np.max(np.abs(c.u - last["python"].u)))}
+    if gated:
+        out["backup_per_step"] = {b: _summary(x) for b, x in backup.items()}
+        for path in PATHS:
+            out[path]["with_backup"] = _summary(whole[path])
+        out["parity"]["same_guard_c_vs_python_exact"] = last["c"].guard == last["python_exact"].guard
     out["ratios"] = {"python_over_c_median": out["python"]["median_us"] / out["c"]["median_us"],
                      "python_over_c_p99": out["python"]["p99_us"] / out["c"]["p99_us"],
                      "python_over_c_input_median": out["python"]["median_us"] / out["c_input"]["median_us"]}
+    if gated:
+        out["ratios"]["python_over_c_with_backup_median"] = (out["python"]["with_backup"]["median_us"]
+                                                             / out["c"]["with_backup"]["median_us"])
     return out
 
 
@@ -175,10 +189,13 @@ def _render_scene(title: str, res: dict[str, Any]) -> list[str]:
         rows.append(f"| {label} | {b['median_us']:.3g} | {b['p99_us']:.3g} | {b['max_us']:.4g} | "
                     f"{b['p99_over_median']:.2f} | {counts}; hard failures {st.get('hard_failures', 0)} | "
                     f"{b['wall_time_s']:.2f} |")
+    bk = res.get("backup_per_step") or {}
     extra = [("inside the C call (timed in C)", res["c"]["inside_c_call"]),
              ("inside the C call: rows, chain and exact QP, optimal steps",
               res["c"].get("inside_c_qp_optimal_steps")),
-             ("certified backup (Python filter after the controller), per step", res.get("backup_per_step"))]
+             ("certified backup after the controller, NumPy (Python paths), per step", bk.get("numpy")),
+             ("certified backup after the controller, one C call (C paths), per step", bk.get("native"))]
+    extra += [(f"whole step with the backup: {_LABELS[p]}", res[p].get("with_backup")) for p in PATHS]
     for label, blk in extra:
         if blk:
             rows.append(f"| {label} | {blk['median_us']:.3g} | {blk['p99_us']:.3g} | {blk['max_us']:.4g} | "
@@ -193,7 +210,17 @@ def _render_scene(title: str, res: dict[str, Any]) -> list[str]:
             f"{rat['python_over_c_p99']:.2f}× at p99. Closed-loop parity, C vs exact Python: max |Δu| "
             f"{par['max_abs_du_c_vs_python_exact']:.1e}, `step_input` vs `step` "
             f"{par['max_abs_du_c_input_vs_c']:.1e}, statuses identical: {par['same_statuses']}; C vs OSQP: "
-            f"max |Δu| {par['max_abs_du_c_vs_python_osqp']:.1e} (OSQP's tolerance).", ""]
+            f"max |Δu| {par['max_abs_du_c_vs_python_osqp']:.1e} (OSQP's tolerance)."
+            + _backup_line(par, rat),
+            ""]
+
+
+def _backup_line(par: dict[str, Any], rat: dict[str, Any]) -> str:
+    if "python_over_c_with_backup_median" not in rat:
+        return ""
+    return (f" With the backup: the whole step {rat['python_over_c_with_backup_median']:.1f}× faster on the "
+            f"C paths at the median; backup statuses identical at every step: "
+            f"{par['same_guard_c_vs_python_exact']}.")
 
 
 def render_native_step(res: dict[str, Any]) -> list[str]:

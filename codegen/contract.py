@@ -226,6 +226,39 @@ STRUCTS: tuple[Struct, ...] = (
         _i("shortcut", "1: u_ref is returned when it satisfies every row and the box"),
         _i("latch", "0: eq. 36 trigger; 1: the latched trigger (runtime/barriers/trigger.py)"),
     )),
+    Struct("backup2d_result", "Outcome of a backup2d_call (csrc/backup2d.c).", (
+        _d("phase", "1 or 2: a plan after u_qp certified, 3: a backup started now, 0: none certified"),
+        _d("policy", "index into policies of the certified plan, -1 if none"),
+        _d("candidates", "plans tried (integral value)"),
+        _d("t_total", "seconds in the call"),
+    ), packed_doubles=True),
+    Struct("backup2d_args", "Certification of unicycle backup plans against predicted obstacle motion "
+           "(csrc/backup2d.c; the kernel of sims/mobile/gatekeeper.py).", (
+        _p("s", "const double *", "robot state (4): x, y [m], theta [rad], v [m/s], world frame W"),
+        _p("u_qp", "const double *", "the CBF-QP input (2): turn rate [rad/s], acceleration [m/s^2]"),
+        _p("lo", "const double *", "input lower bounds (2)"),
+        _p("hi", "const double *", "input upper bounds (2)"),
+        _p("half_a", "const double *", "robot half length and half width (2) [m]"),
+        _p("policies", "const double *", "(n_policies, 3): turn rate c [rad/s], turn time [s], speed target "
+           "[m/s] (sims/mobile/backup.py family)"),
+        _p("order", "const int *", "(n_policies) policy indices in the order they are tried"),
+        _p("obstacles", "const double *", "(k, 6): x, y [m], heading [rad], velocity (2) [m/s] to predict "
+           "with, heading rate [rad/s]"),
+        _p("obstacle_half", "const double *", "(k, 2) half length and half width [m]"),
+        _p("pred", "double *", "scratch (k, T, 3): the predicted poses at the T checked samples"),
+        _p("plan", "double *", "(n, 2) out: the certified plan's inputs (first = the next step's)"),
+        _p("out", "double *", "the outcome", target="backup2d_result"),
+        _d("dt", "control step [s] (> 0)"),
+        _d("dt_check", "time between checked samples, stride * dt [s]"),
+        _d("r_a", "robot circumradius |half_a| [m]"),
+        _d("margin", "clearance a plan must keep [m] (>= 0)"),
+        _d("velocity_uncertainty", "epsilon >= 0: prediction trusted within epsilon |v_B| t"),
+        _i("n", "plan length in steps (>= 1)"),
+        _i("stride", "samples between checked ones (>= 1)"),
+        _i("k", "obstacles, 1 <= k <= 8"),
+        _i("n_policies", "policies (>= 1)"),
+        _i("n_quick", "policies of phase 1 (0 <= n_quick <= n_policies)"),
+    )),
 )
 
 #: Shape input codes (name, code, error class, message); a driver returns SHAPE_A - code or SHAPE_B - code.
@@ -287,6 +320,10 @@ STATUSES: tuple[Status, ...] = (
            "pass u_brake"),
     Status("STEP2D_BRAKE_NONFINITE", -64, "NonFiniteInputError", "u_brake must be finite (the last link of "
            "the fallback chain)"),
+    Status("BACKUP2D_BAD_SIZE", -70, "InvalidParameterError", "backup certification: n, stride, k (1 to 8), "
+           "the policy count, n_quick or an order entry out of range"),
+    Status("BACKUP2D_NONFINITE", -71, "NonFiniteInputError", "backup certification: NaN or inf in the "
+           "state, u_qp or an obstacle"),
     Status("STEP2D_STATE_TOO_LARGE", -65, "NonFiniteInputError", "the state is too large: d_min, alpha0 or "
            "its rate is not finite"),
 )
@@ -331,6 +368,8 @@ DRIVERS: tuple[Driver, ...] = (
     Driver("dp2d_call", "int", (("a", "const dp2d_args *"),), "2D pipeline on one struct"),
     Driver("step2d_call", "int", (("a", "const step2d_args *"),), "the whole 2D CBF-QP control step on one "
            "struct"),
+    Driver("backup2d_call", "int", (("a", "const backup2d_args *"),), "certify unicycle backup plans (the "
+           "gatekeeper's three phases) on one struct"),
     Driver("poly_distance2d", "int", (("a", _P), ("na", _I), ("b", _P), ("nb", _I),
            ("out", "distance2d_result *")), "exact distance of two convex CCW polygons"),
     Driver("workspace_check", "int", (), "0, or WORKSPACE if a generated function needs more work memory "

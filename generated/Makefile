@@ -7,14 +7,14 @@ OUT = .
 CFLAGS = -O3 -fPIC -shared -std=c99 -Wall -Wno-unused-variable -fvisibility=hidden -DGCC_HASCLASSVISIBILITY
 LIBS = -lm
 GEN_SRC = dpcbf_contract.c dpcbf_funcs.c dpcbf_meta.c
-DRV_SRC = $(addprefix $(CSRC)/,dense_qp.c dp2d.c dp3d.c hull2d.c min_scaling.c ms_envelope.c ms_newton.c ms_start.c shapes.c step2d.c)
+DRV_SRC = $(addprefix $(CSRC)/,backup2d.c dense_qp.c dp2d.c dp3d.c hull2d.c min_scaling.c ms_envelope.c ms_newton.c ms_start.c shapes.c step2d.c)
 
 .PHONY: all clean
 all: $(OUT)/libdpcbf.so
 
 $(OUT)/libdpcbf.so: $(GEN_SRC) $(DRV_SRC) $(wildcard *.h) $(wildcard $(CSRC)/*.h)
 	$(CC) $(CFLAGS) -I. -I$(CSRC) $(GEN_SRC) $(DRV_SRC) -o $@ $(LIBS)
-	printf '{"stamp_version": 1, "library": "%s", "size": %s, "sha256": "%s", "manifest_hash": "f751a83a6c31744c0595fac0d10ac19801da533796a9a11e91567e32c2f15a71", "compiler": "%s", "cflags": []}\n' libdpcbf.so $$(wc -c < $@) $$(sha256sum $@ | cut -d' ' -f1) "$(CC)" > $@.stamp.json
+	printf '{"stamp_version": 1, "library": "%s", "size": %s, "sha256": "%s", "manifest_hash": "69fdf441d1b8009c5cf309e0e9053551f72f2884ad2057e20ef08819b3493476", "compiler": "%s", "cflags": []}\n' libdpcbf.so $$(wc -c < $@) $$(sha256sum $@ | cut -d' ' -f1) "$(CC)" > $@.stamp.json
 
 clean:
 	rm -f $(OUT)/libdpcbf.so $(OUT)/libdpcbf.so.stamp.json

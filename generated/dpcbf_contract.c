@@ -133,6 +133,34 @@ static const char *const names[] = {
     "step2d_args.has_brake",
     "step2d_args.shortcut",
     "step2d_args.latch",
+    "backup2d_result",
+    "backup2d_result.phase",
+    "backup2d_result.policy",
+    "backup2d_result.candidates",
+    "backup2d_result.t_total",
+    "backup2d_args",
+    "backup2d_args.s",
+    "backup2d_args.u_qp",
+    "backup2d_args.lo",
+    "backup2d_args.hi",
+    "backup2d_args.half_a",
+    "backup2d_args.policies",
+    "backup2d_args.order",
+    "backup2d_args.obstacles",
+    "backup2d_args.obstacle_half",
+    "backup2d_args.pred",
+    "backup2d_args.plan",
+    "backup2d_args.out",
+    "backup2d_args.dt",
+    "backup2d_args.dt_check",
+    "backup2d_args.r_a",
+    "backup2d_args.margin",
+    "backup2d_args.velocity_uncertainty",
+    "backup2d_args.n",
+    "backup2d_args.stride",
+    "backup2d_args.k",
+    "backup2d_args.n_policies",
+    "backup2d_args.n_quick",
 };
 static const long long layout[][2] = {
     {0, (long long)sizeof(dpcbf_ms_result)},
@@ -261,6 +289,34 @@ static const long long layout[][2] = {
     {(long long)offsetof(dpcbf_step2d_args, has_brake), (long long)sizeof(((dpcbf_step2d_args *)0)->has_brake)},
     {(long long)offsetof(dpcbf_step2d_args, shortcut), (long long)sizeof(((dpcbf_step2d_args *)0)->shortcut)},
     {(long long)offsetof(dpcbf_step2d_args, latch), (long long)sizeof(((dpcbf_step2d_args *)0)->latch)},
+    {0, (long long)sizeof(dpcbf_backup2d_result)},
+    {(long long)offsetof(dpcbf_backup2d_result, phase), (long long)sizeof(((dpcbf_backup2d_result *)0)->phase)},
+    {(long long)offsetof(dpcbf_backup2d_result, policy), (long long)sizeof(((dpcbf_backup2d_result *)0)->policy)},
+    {(long long)offsetof(dpcbf_backup2d_result, candidates), (long long)sizeof(((dpcbf_backup2d_result *)0)->candidates)},
+    {(long long)offsetof(dpcbf_backup2d_result, t_total), (long long)sizeof(((dpcbf_backup2d_result *)0)->t_total)},
+    {0, (long long)sizeof(dpcbf_backup2d_args)},
+    {(long long)offsetof(dpcbf_backup2d_args, s), (long long)sizeof(((dpcbf_backup2d_args *)0)->s)},
+    {(long long)offsetof(dpcbf_backup2d_args, u_qp), (long long)sizeof(((dpcbf_backup2d_args *)0)->u_qp)},
+    {(long long)offsetof(dpcbf_backup2d_args, lo), (long long)sizeof(((dpcbf_backup2d_args *)0)->lo)},
+    {(long long)offsetof(dpcbf_backup2d_args, hi), (long long)sizeof(((dpcbf_backup2d_args *)0)->hi)},
+    {(long long)offsetof(dpcbf_backup2d_args, half_a), (long long)sizeof(((dpcbf_backup2d_args *)0)->half_a)},
+    {(long long)offsetof(dpcbf_backup2d_args, policies), (long long)sizeof(((dpcbf_backup2d_args *)0)->policies)},
+    {(long long)offsetof(dpcbf_backup2d_args, order), (long long)sizeof(((dpcbf_backup2d_args *)0)->order)},
+    {(long long)offsetof(dpcbf_backup2d_args, obstacles), (long long)sizeof(((dpcbf_backup2d_args *)0)->obstacles)},
+    {(long long)offsetof(dpcbf_backup2d_args, obstacle_half), (long long)sizeof(((dpcbf_backup2d_args *)0)->obstacle_half)},
+    {(long long)offsetof(dpcbf_backup2d_args, pred), (long long)sizeof(((dpcbf_backup2d_args *)0)->pred)},
+    {(long long)offsetof(dpcbf_backup2d_args, plan), (long long)sizeof(((dpcbf_backup2d_args *)0)->plan)},
+    {(long long)offsetof(dpcbf_backup2d_args, out), (long long)sizeof(((dpcbf_backup2d_args *)0)->out)},
+    {(long long)offsetof(dpcbf_backup2d_args, dt), (long long)sizeof(((dpcbf_backup2d_args *)0)->dt)},
+    {(long long)offsetof(dpcbf_backup2d_args, dt_check), (long long)sizeof(((dpcbf_backup2d_args *)0)->dt_check)},
+    {(long long)offsetof(dpcbf_backup2d_args, r_a), (long long)sizeof(((dpcbf_backup2d_args *)0)->r_a)},
+    {(long long)offsetof(dpcbf_backup2d_args, margin), (long long)sizeof(((dpcbf_backup2d_args *)0)->margin)},
+    {(long long)offsetof(dpcbf_backup2d_args, velocity_uncertainty), (long long)sizeof(((dpcbf_backup2d_args *)0)->velocity_uncertainty)},
+    {(long long)offsetof(dpcbf_backup2d_args, n), (long long)sizeof(((dpcbf_backup2d_args *)0)->n)},
+    {(long long)offsetof(dpcbf_backup2d_args, stride), (long long)sizeof(((dpcbf_backup2d_args *)0)->stride)},
+    {(long long)offsetof(dpcbf_backup2d_args, k), (long long)sizeof(((dpcbf_backup2d_args *)0)->k)},
+    {(long long)offsetof(dpcbf_backup2d_args, n_policies), (long long)sizeof(((dpcbf_backup2d_args *)0)->n_policies)},
+    {(long long)offsetof(dpcbf_backup2d_args, n_quick), (long long)sizeof(((dpcbf_backup2d_args *)0)->n_quick)},
 };
 
 const char *dpcbf_contract_layout(int i, long long *offset, long long *size) {
@@ -280,6 +336,8 @@ int dpcbf_dp2d_args_size(void) { return (int)sizeof(dpcbf_dp2d_args); }
 int dpcbf_step2d_result_size(void) { return (int)sizeof(dpcbf_step2d_result); }
 int dpcbf_step2d_rows_size(void) { return (int)sizeof(dpcbf_step2d_rows); }
 int dpcbf_step2d_args_size(void) { return (int)sizeof(dpcbf_step2d_args); }
+int dpcbf_backup2d_result_size(void) { return (int)sizeof(dpcbf_backup2d_result); }
+int dpcbf_backup2d_args_size(void) { return (int)sizeof(dpcbf_backup2d_args); }
 
 typedef int (*work_fn)(casadi_int *, casadi_int *, casadi_int *, casadi_int *);
 static const work_fn works[] = {

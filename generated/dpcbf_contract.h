@@ -43,6 +43,8 @@ typedef enum {
     DPCBF_STEP2D_ROW_NONFINITE = -62, /* non-finite CBF row (-Gamma(h) - L_f h or L_g h) */
     DPCBF_STEP2D_INFEASIBLE = -63, /* no input satisfies the CBF rows (QP and slack relaxation failed, or a violated row has no control authority) and no braking input was given; pass u_brake */
     DPCBF_STEP2D_BRAKE_NONFINITE = -64, /* u_brake must be finite (the last link of the fallback chain) */
+    DPCBF_BACKUP2D_BAD_SIZE = -70, /* backup certification: n, stride, k (1 to 8), the policy count, n_quick or an order entry out of range */
+    DPCBF_BACKUP2D_NONFINITE = -71, /* backup certification: NaN or inf in the state, u_qp or an obstacle */
     DPCBF_STEP2D_STATE_TOO_LARGE = -65, /* the state is too large: d_min, alpha0 or its rate is not finite */
 } dpcbf_status;
 
@@ -225,6 +227,41 @@ typedef struct {
     int latch; /* 0: eq. 36 trigger; 1: the latched trigger (runtime/barriers/trigger.py) */
 } dpcbf_step2d_args;
 
+/* Outcome of a backup2d_call (csrc/backup2d.c). */
+typedef struct {
+    double phase; /* 1 or 2: a plan after u_qp certified, 3: a backup started now, 0: none certified */
+    double policy; /* index into policies of the certified plan, -1 if none */
+    double candidates; /* plans tried (integral value) */
+    double t_total; /* seconds in the call */
+} dpcbf_backup2d_result;
+typedef char dpcbf_backup2d_result_is_packed[sizeof(dpcbf_backup2d_result) == 4 * sizeof(double) ? 1 : -1];
+
+/* Certification of unicycle backup plans against predicted obstacle motion (csrc/backup2d.c; the kernel of sims/mobile/gatekeeper.py). */
+typedef struct {
+    const double *s; /* robot state (4): x, y [m], theta [rad], v [m/s], world frame W */
+    const double *u_qp; /* the CBF-QP input (2): turn rate [rad/s], acceleration [m/s^2] */
+    const double *lo; /* input lower bounds (2) */
+    const double *hi; /* input upper bounds (2) */
+    const double *half_a; /* robot half length and half width (2) [m] */
+    const double *policies; /* (n_policies, 3): turn rate c [rad/s], turn time [s], speed target [m/s] (sims/mobile/backup.py family) */
+    const int *order; /* (n_policies) policy indices in the order they are tried */
+    const double *obstacles; /* (k, 6): x, y [m], heading [rad], velocity (2) [m/s] to predict with, heading rate [rad/s] */
+    const double *obstacle_half; /* (k, 2) half length and half width [m] */
+    double *pred; /* scratch (k, T, 3): the predicted poses at the T checked samples */
+    double *plan; /* (n, 2) out: the certified plan's inputs (first = the next step's) */
+    dpcbf_backup2d_result *out; /* the outcome */
+    double dt; /* control step [s] (> 0) */
+    double dt_check; /* time between checked samples, stride * dt [s] */
+    double r_a; /* robot circumradius |half_a| [m] */
+    double margin; /* clearance a plan must keep [m] (>= 0) */
+    double velocity_uncertainty; /* epsilon >= 0: prediction trusted within epsilon |v_B| t */
+    int n; /* plan length in steps (>= 1) */
+    int stride; /* samples between checked ones (>= 1) */
+    int k; /* obstacles, 1 <= k <= 8 */
+    int n_policies; /* policies (>= 1) */
+    int n_quick; /* policies of phase 1 (0 <= n_quick <= n_policies) */
+} dpcbf_backup2d_args;
+
 /* Hand-written drivers (codegen/csrc). */
 /* alpha* of two LSE-padded polygons; out: ms_result as double[7] */
 DPCBF_EXPORT int dpcbf_min_scaling_pp(const double *va, int na, const double *vb, int nb, double kappa, const double *warm, int max_iter, double tol, double *out, double *grad_a, double *grad_b, double *dz_a, double *dz_b);
@@ -248,6 +285,8 @@ DPCBF_EXPORT int dpcbf_dp3d_call(const dpcbf_dp3d_args *a);
 DPCBF_EXPORT int dpcbf_dp2d_call(const dpcbf_dp2d_args *a);
 /* the whole 2D CBF-QP control step on one struct */
 DPCBF_EXPORT int dpcbf_step2d_call(const dpcbf_step2d_args *a);
+/* certify unicycle backup plans (the gatekeeper's three phases) on one struct */
+DPCBF_EXPORT int dpcbf_backup2d_call(const dpcbf_backup2d_args *a);
 /* exact distance of two convex CCW polygons */
 DPCBF_EXPORT int dpcbf_poly_distance2d(const double *a, int na, const double *b, int nb, dpcbf_distance2d_result *out);
 /* 0, or WORKSPACE if a generated function needs more work memory than the compiled buffers: call once at load */
@@ -270,5 +309,7 @@ DPCBF_EXPORT int dpcbf_dp2d_args_size(void);
 DPCBF_EXPORT int dpcbf_step2d_result_size(void);
 DPCBF_EXPORT int dpcbf_step2d_rows_size(void);
 DPCBF_EXPORT int dpcbf_step2d_args_size(void);
+DPCBF_EXPORT int dpcbf_backup2d_result_size(void);
+DPCBF_EXPORT int dpcbf_backup2d_args_size(void);
 
 #endif /* DPCBF_CONTRACT_H */

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -61,6 +62,9 @@ class Gatekeeper:
         (0: the latest; a tracker's estimate under white velocity noise)
     velocity_uncertainty : ε, the predicted obstacle position is trusted only within ε·|v_B|·t at time t
         ahead (dimensionless, ≥ 0; 0 trusts the prediction exactly)
+    backend : "numpy" (this module and :mod:`sims.mobile.backup`, the reference) or "native" (the three
+        candidate phases in one C call, :class:`runtime.control.unicycle_backup.UnicycleBackupCertifier`:
+        the same operations in the same order, the same plans; ``tests/test_unicycle_backup.py``)
     """
 
     half: Array
@@ -72,6 +76,7 @@ class Gatekeeper:
     stride: int = 2
     velocity_window: float = 0.0
     velocity_uncertainty: float = 0.0
+    backend: str = "numpy"
     counts: dict[str, int] = field(default_factory=lambda: dict.fromkeys(GUARD_STATUSES, 0))
 
     def __post_init__(self) -> None:
@@ -100,6 +105,16 @@ class Gatekeeper:
         self._window = max(1, int(round(self.velocity_window / self.dt)))
         self._history: list[list[Array]] = []  # per obstacle, the last perceived velocities
         self.preferred = 0  # policy of the last certified plan, tried first
+        if self.backend not in ("numpy", "native"):
+            raise InvalidParameterError("backend must be 'numpy' or 'native'", backend=self.backend)
+        self._native: Any = None
+        self._orders: dict[int, tuple[int, ...]] = {}
+        if self.backend == "native":
+            from runtime.control.unicycle_backup import UnicycleBackupCertifier
+
+            self._native = UnicycleBackupCertifier(
+                self.half, math.hypot(*self.half), self.dt, self.n, self.stride, self.u_min, self.u_max,
+                self.policies, self.margin, self.velocity_uncertainty)
 
     def _certify(self, s: Array, first: Array | None, policies: Array,
                  pred: ObstaclePrediction) -> tuple[int, Array] | None:
@@ -142,6 +157,8 @@ class Gatekeeper:
             self.plan = None
             self.counts[STATUS_QP] += 1
             return np.asarray(u_qp, dtype=float).copy(), STATUS_QP
+        if self._native is not None:
+            return self._filter_native(self._native, s, u_qp, obstacles)
         order = np.r_[self.preferred, np.delete(np.arange(len(self.policies)), self.preferred)]
         quick = order[:2] if self.preferred != 0 else order[:1]
         pred = predict(np.array([o.position for o in obstacles]), np.array([o.heading for o in obstacles]),
@@ -157,6 +174,30 @@ class Gatekeeper:
                 status = STATUS_QP if first is not None else STATUS_BACKUP
                 self.counts[status] += 1
                 return plan[0].copy(), status
+        return self._no_certificate(s)
+
+    def _filter_native(self, native: Any, s: Array, u_qp: Array,
+                       obstacles: list[ObstacleNow]) -> tuple[Array, str]:
+        """:meth:`filter`'s three phases in one C call (``backend="native"``; the same policy order)."""
+        pref = self.preferred
+        order = self._orders.get(pref)
+        if order is None:  # the preferred policy first, then the others in family order
+            order = self._orders[pref] = (pref, *(i for i in range(len(self.policies)) if i != pref))
+        est = self._estimate(obstacles)
+        obs = np.array([(o.position[0], o.position[1], o.heading, e[0], e[1], o.heading_rate)
+                        for o, e in zip(obstacles, est, strict=True)], dtype=float)
+        halves = np.array([o.half for o in obstacles], dtype=float)
+        found = native.certify(s, u_qp, order, 2 if pref != 0 else 1, obs, halves)
+        if found is None:
+            return self._no_certificate(s)
+        self.preferred = found.policy
+        self.plan = found.plan[1:]
+        status = STATUS_QP if found.phase < 3 else STATUS_BACKUP
+        self.counts[status] += 1
+        return found.plan[0].copy(), status
+
+    def _no_certificate(self, s: Array) -> tuple[Array, str]:
+        """Steps 3–4 of the module docstring: the committed plan's next input, else the braking input."""
         if self.plan is not None and len(self.plan) > 0:
             u, self.plan = self.plan[0].copy(), self.plan[1:]
             self.counts[STATUS_PLAN] += 1

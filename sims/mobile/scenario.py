@@ -187,6 +187,9 @@ class BackupConfig:
         Perceived obstacle velocities averaged over this long before predicting [s], ≥ 0 (0: the latest).
     velocity_uncertainty : float
         ε ≥ 0: the prediction is trusted only within ε·|v_B|·t at time t ahead (0: exactly).
+    solver : {"numpy", "native"}
+        ``"numpy"``: the certification in NumPy (the reference, the default); ``"native"``: in one C call
+        (:mod:`runtime.control.unicycle_backup`; the same plans, tested step by step).
     """
 
     mode: str = choice(("off", "gatekeeper"), default="off")
@@ -194,6 +197,7 @@ class BackupConfig:
     margin: float = number(0.05, ge=0.0)
     velocity_window: float = number(0.0, ge=0.0)
     velocity_uncertainty: float = number(0.0, ge=0.0)
+    solver: str = choice(("numpy", "native"), default="numpy")
 
 
 BARRIER_KINDS = ("dp", "distance_hocbf", "c3bf", "min_scaling_hocbf")

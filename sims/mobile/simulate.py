@@ -158,7 +158,7 @@ def simulate(
         gate = Gatekeeper(0.5 * np.array((sc.robot.length, sc.robot.width)), dt, qp.u_min, qp.u_max,
                           horizon=sc.backup.horizon, margin=sc.backup.margin,
                           velocity_window=sc.backup.velocity_window,
-                          velocity_uncertainty=sc.backup.velocity_uncertainty)
+                          velocity_uncertainty=sc.backup.velocity_uncertainty, backend=sc.backup.solver)
     halves = [0.5 * np.array((o.length, o.width)) for o in sc.obstacles]
 
     t = np.arange(n + 1) * dt
