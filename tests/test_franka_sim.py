@@ -361,9 +361,9 @@ def _synthetic_run(scenario) -> SimResult:
         h=np.array([[1.0], [0.8], [0.9], [0.9]]), alpha=z((n, 1)), alpha0=z((n, 1)), d_min=z((n, 1)),
         active=np.array([[True], [True], [False], [True]]), latched=z((n, 1), bool), fading=z(n, bool),
         tau=z((n, 7)), tau_nominal=z((n, 7)), saturated=z(n, bool), wrench=wrench, wrench_ref=wrench.copy(),
-        status=["optimal"] * n, lf=np.array([[0.1], [0.2], [0.0], [0.3]]), lg=lg[:, None, :],
-        iterations=z(n, int), violation=z(n), model_time=z(n), barrier_time=z(n), qp_time=z(n),
-        total_time=z(n),
+        status=["optimal"] * n, guard=["off"] * n, lf=np.array([[0.1], [0.2], [0.0], [0.3]]),
+        lg=lg[:, None, :], iterations=z(n, int), violation=z(n), model_time=z(n), barrier_time=z(n),
+        qp_time=z(n), total_time=z(n),
         effort_limit=np.ones(7), controller_stats={}, wall_time=0.0, referee_time=0.0)
 
 

@@ -24,6 +24,10 @@ SLOW_MODULES: frozenset[str] = frozenset({
 
 #: (module, test function) pairs in the slow tier (every parametrisation).
 SLOW_FUNCTIONS: frozenset[tuple[str, str]] = frozenset({
+    ("test_franka_gatekeeper", "test_suite_seed_where_the_shipped_settings_touch_is_clear_with_the_backup"),
+    ("test_unicycle_backup", "test_native_filter_equals_numpy_filter_on_random_closed_loops"),
+    ("test_unicycle_backup", "test_shipped_scene_closed_loop_is_identical"),
+    ("test_native_step", "test_latched_c_step_equals_exact_python_path_on_random_walks"),
     ("test_artifacts", "test_core_generation_needs_no_robot_package"),
     ("test_artifacts", "test_generation_reads_no_generated_code"),
     ("test_baselines", "test_baseline_runs_in_the_closed_loop_without_contact"),

@@ -143,6 +143,7 @@ def compute_metrics(sc: Scenario, r: SimResult, scenario_path: str = "") -> dict
         "final_tracking_error": float(err[-1]),
         "qp_failures": int(fails),
         "statuses": statuses,
+        "guard": {g: r.guard.count(g) for g in sorted(set(r.guard))},
         "max_violation": float(r.violation.max(initial=0.0)),
         "cbf_condition": cbf_condition(r.h, r.active, r.lf, r.lg, r.wrench, r.status, dt=sc.dt,
                                        gamma=sc.qp.gamma, use_cbf=r.use_cbf),
@@ -168,7 +169,8 @@ def run_record(sc: Scenario, m: dict[str, Any]) -> dict[str, Any]:
     pair-steps with h < 0), ``cbf_imposed_steps``, ``cbf_violations`` and ``cbf_min_realized`` [1/s]
     (realized ḣ + γh, :mod:`sims.cbf_condition`), ``relaxed_steps`` (hard QP infeasible), ``qp_failures``,
     ``saturated_steps``, ``final_tracking_error`` and ``tracking_rms`` [m], ``step_p50_us`` and
-    ``step_p99_us`` (controller step [µs]), ``wall_time_s``.
+    ``step_p99_us`` (controller step [µs], the backup included), ``wall_time_s``, ``guard`` (steps per backup
+    status of :mod:`sims.franka.gatekeeper`; ``{"off": n}`` without it).
     """
     cond = m["cbf_condition"]
     min_h = [v for v in m["min_h"].values() if v is not None]
@@ -189,5 +191,5 @@ def run_record(sc: Scenario, m: dict[str, Any]) -> dict[str, Any]:
         "saturated_steps": m["saturated_steps"],
         "final_tracking_error": m["final_tracking_error"], "tracking_rms": m["tracking_rms"],
         "step_p50_us": m["timing_us"]["total"].get("p50"), "step_p99_us": m["timing_us"]["total"].get("p99"),
-        "wall_time_s": m["wall_time_s"],
+        "wall_time_s": m["wall_time_s"], "guard": m["guard"],
     }

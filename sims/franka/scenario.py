@@ -167,6 +167,38 @@ class FrankaBarrierConfig:
     alpha0: float = number(1.02, ge=1.0)
 
 
+#: Modes of section ``backup``.
+BACKUP_MODES = ("off", "gatekeeper")
+
+
+@dataclass(frozen=True, kw_only=True)
+class FrankaBackupConfig:
+    """The certified brake-and-hold backup of :mod:`sims.franka.gatekeeper` (section ``backup``, a
+    departure from the paper).
+
+    Attributes
+    ----------
+    mode : {"off", "gatekeeper"}
+        ``"off"``: the CBF-QP alone (the default); ``"gatekeeper"``: every applied torque keeps a certified
+        brake-and-hold plan.
+    horizon : float
+        How long a plan must stay clear [s], > 0.
+    margin : float
+        Clearance a plan must keep [m], ≥ 0.
+    gain : float
+        Braking gain k [1/s] of q̈ = −k q̇, > 0.
+    sample_dt, hold_dt : float
+        Sample spacing of the certificate while braking and while holding [s], > 0.
+    """
+
+    mode: str = choice(BACKUP_MODES, default="off")
+    horizon: float = number(4.0, gt=0.0)
+    margin: float = number(0.01, ge=0.0)
+    gain: float = number(10.0, gt=0.0)
+    sample_dt: float = number(0.02, gt=0.0)
+    hold_dt: float = number(0.05, gt=0.0)
+
+
 @dataclass(frozen=True, kw_only=True)
 class Task:
     """The reference motion and the nominal controller (section ``task``).
@@ -245,6 +277,8 @@ class Scenario(ScenarioBase):
         The guarded bodies (default: all).
     barrier : FrankaBarrierConfig
         The DP-CBF (default) or a baseline of issue 11.
+    backup : FrankaBackupConfig
+        The certified brake-and-hold backup (default off).
     task : Task
     cbf : SpatialCbfConfig
         The 3D DP-CBF (eqs. 33–38), one per guarded body and obstacle.
@@ -260,6 +294,7 @@ class Scenario(ScenarioBase):
     more_obstacles: tuple[StaticBox, ...] | None = None
     arm: ArmConfig = dataclasses.field(default_factory=ArmConfig)
     barrier: FrankaBarrierConfig = dataclasses.field(default_factory=FrankaBarrierConfig)
+    backup: FrankaBackupConfig = dataclasses.field(default_factory=FrankaBackupConfig)
 
     @property
     def obstacle_list(self) -> tuple[StaticBox, ...]:

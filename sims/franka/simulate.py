@@ -52,6 +52,7 @@ class SimResult:
     saturated : (n,) the plant saturated τ* at the effort limits
     wrench, wrench_ref : (n, 6) F* and F = J̄ᵀτ [N, N m]
     status : (n,) QP status per step (``nominal`` without the CBF)
+    guard : (n,) backup status per step (:mod:`sims.franka.gatekeeper`; ``off`` without it)
     lf, lg : (n, P), (n, P, 6) L_f h [1/s] and L_g h [1/s per N, N m] of each imposed row (eqs. 40, 44;
         α̇0 included; 0 where not imposed); L_f h + L_g h·F* + γh is the condition the QP predicts
     iterations, violation : (n,) OSQP iterations, largest CBF-row violation [1/s]
@@ -84,6 +85,7 @@ class SimResult:
     wrench: Array
     wrench_ref: Array
     status: list[str]
+    guard: list[str]
     lf: Array
     lg: Array
     iterations: Array
@@ -130,6 +132,16 @@ def simulate(sc: Scenario, *, use_cbf: bool = True, model: FrankaModel | None = 
     tau, tau_nom = np.empty((n, 7)), np.empty((n, 7))
     wr, wr_ref = np.empty((n, 6)), np.empty((n, 6))
     status: list[str] = []
+    guard: list[str] = []
+    gate = None
+    if use_cbf and sc.backup.mode == "gatekeeper":
+        from sims.franka.gatekeeper import ArmGatekeeper, Predicted
+
+        b = sc.backup
+        gate = ArmGatekeeper(ctrl.arm, np.array([o.size for o in obstacles]), plant.effort_limit, dt,
+                             horizon=b.horizon, margin=b.margin, gain=b.gain, sample_dt=b.sample_dt,
+                             hold_dt=b.hold_dt)
+        radii = [float(0.5 * np.linalg.norm(o.size)) for o in obstacles]
 
     def sample(k: int) -> None:
         q[k], dq[k] = plant.q, plant.dq
@@ -153,8 +165,18 @@ def simulate(sc: Scenario, *, use_cbf: bool = True, model: FrankaModel | None = 
             status.append(STATUS_NOMINAL)
         for key in ("model_time", "barrier_time", "qp_time", "total_time"):
             log[key][k] = getattr(st, key)
-        tau[k], tau_nom[k], wr[k], wr_ref[k] = st.tau, st.tau_nominal, st.wrench, st.wrench_ref
-        saturated[k] = plant.step(st.tau, dt)
+        applied = st.tau
+        if gate is not None:
+            t_g = time.perf_counter()
+            now = [Predicted(np.asarray(o.size, float), r, o.state(float(t_all[k])))
+                   for o, r in zip(obstacles, radii, strict=True)]
+            applied, g = gate.filter(plant.q, plant.dq, st.terms, st.tau, now)
+            guard.append(g)
+            log["total_time"][k] += time.perf_counter() - t_g
+        else:
+            guard.append("off")
+        tau[k], tau_nom[k], wr[k], wr_ref[k] = applied, st.tau_nominal, st.wrench, st.wrench_ref
+        saturated[k] = plant.step(applied, dt)
         sample(k + 1)
         if progress is not None:
             progress(k + 1, n)
@@ -171,7 +193,7 @@ def simulate(sc: Scenario, *, use_cbf: bool = True, model: FrankaModel | None = 
         bodies=bodies, obstacle_pos=obs_pos, pairs=ctrl.pairs,
         h=pair_log["h"], alpha=pair_log["alpha"], alpha0=pair_log["alpha0"], d_min=pair_log["d_min"],
         active=active, latched=latched, fading=fading, tau=tau, tau_nominal=tau_nom, saturated=saturated,
-        wrench=wr, wrench_ref=wr_ref, status=status, lf=pair_log["lf"], lg=lg, iterations=iters,
+        wrench=wr, wrench_ref=wr_ref, status=status, guard=guard, lf=pair_log["lf"], lg=lg, iterations=iters,
         violation=log["violation"], model_time=log["model_time"],
         barrier_time=log["barrier_time"], qp_time=log["qp_time"], total_time=log["total_time"],
         effort_limit=plant.effort_limit, controller_stats=ctrl.qp.stats if use_cbf else {},
