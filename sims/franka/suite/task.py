@@ -13,7 +13,8 @@ after the scene's own keys, and whether the CBF is on):
 * ``min_scaling_hocbf``: baseline (c), the LogSumExp minimum scaling of the full boxes as an HOCBF
   (:mod:`runtime.barriers.baselines.min_scaling_hocbf3d`; κ = 20, α0 = 1.02, γ1 = 5 /s);
 * ``shipped_gk``: the shipped settings with the certified brake-and-hold backup (``backup.mode``
-  ``"gatekeeper"``, :mod:`sims.franka.gatekeeper`; a departure);
+  ``"gatekeeper"``, :mod:`sims.franka.gatekeeper`; a departure); ``distance_hocbf_gk``: baseline (a) with
+  the same backup;
 * ``nocbf``: the nominal controller (backstepping, eq. 43) without barriers;
 * ``VARIANT@LEVEL`` (:func:`with_noise`): a CBF variant whose barriers see velocity noise of a level of
   :mod:`sims.eval.noise` (issue 11 item 3), drawn per step and body–obstacle pair.
@@ -49,6 +50,8 @@ def variants() -> dict[str, Variant]:
             "c3bf": Variant("c3bf", {"barrier": {"kind": "c3bf"}}),
             "min_scaling_hocbf": Variant("min_scaling_hocbf", {"barrier": {"kind": "min_scaling_hocbf"}}),
             "shipped_gk": Variant("shipped_gk", {"backup": {"mode": "gatekeeper"}}),
+            "distance_hocbf_gk": Variant("distance_hocbf_gk", {"barrier": {"kind": "distance_hocbf"},
+                                                               "backup": {"mode": "gatekeeper"}}),
             "nocbf": Variant("nocbf", use_cbf=False)}
 
 
