@@ -70,6 +70,7 @@ sim: build  ## Simulations 1 and 2 with/without the CBF (+ a stress case): figur
 	$(PY) -m sims.franka --scenario sims/franka/arc.json --out $(OUT)/franka/arc
 	$(PY) -m sims.franka --scenario sims/franka/two_cubes.json --out $(OUT)/franka/two_cubes
 	$(PY) -m sims.franka --scenario sims/franka/tight.json --out $(OUT)/franka/tight
+	$(PY) -m sims.franka --scenario sims/franka/tight_backup.json --out $(OUT)/franka/tight_backup
 	$(PY) -m sims.summary $(OUT)
 
 bench: build  ## benchmarks: writes out/bench/bench.json and a table

@@ -126,3 +126,13 @@ def test_suite_seed_where_the_shipped_settings_touch_is_clear_with_the_backup() 
     assert r["min_distance"] == pytest.approx(0.0142, abs=3e-3)  # the suite run of docs/franka_suite_gk
     assert r["guard"]["backup"] > 0 and r["guard"].get("uncertified", 0) == 0
     assert r["final_tracking_error"] > 0.1
+
+
+def test_tight_backup_scene_is_the_tight_pass_with_the_backup() -> None:
+    tight = load_scenario(DEFAULT_SCENARIO.with_name("tight.json"))
+    with_backup = load_scenario(DEFAULT_SCENARIO.with_name("tight_backup.json"))
+    assert with_backup.backup.mode == "gatekeeper" and tight.backup.mode == "off"
+    same = dataclasses.replace(with_backup, backup=tight.backup)
+    for f in dataclasses.fields(tight):
+        if f.name != "description":
+            assert repr(getattr(same, f.name)) == repr(getattr(tight, f.name)), f.name
