@@ -15,7 +15,7 @@ from runtime.errors import InvalidParameterError
 from runtime.robots.franka import FrankaModel
 from sims.config import ScenarioError, build, merge, read_scenario
 from sims.franka.bodies import ArmBodies
-from sims.franka.gatekeeper import REACH, ArmGatekeeper, Predicted, turn_rate
+from sims.franka.gatekeeper import ArmGatekeeper, Predicted, turn_rate
 from sims.franka.motion import obstacle_state
 from sims.franka.scenario import DEFAULT_SCENARIO, Scenario, load_scenario
 from sims.franka.world import PandaPlant
@@ -76,7 +76,7 @@ def test_certificate_on_constructed_scenes(setup: dict[str, Any]) -> None:
     radius = float(np.linalg.norm(hand[:2]))
     tangent = np.array([-hand[1], hand[0], 0.0]) / radius  # the hand's direction of motion
     brake = radius * 2.0 / gate.gain  # arc length the hand covers while braking (≈ 6 cm)
-    allowance = 0.5 * gate.sample_dt * REACH * 2.0  # the first sample's inter-sample allowance (3.2 cm)
+    allowance = 0.5 * gate.sample_dt * float(gate._lever[:, 0].max()) * 2.0  # the first sample's allowance
     ds = np.arange(0.05, 0.6, 0.002)
     d_rest = next(d for d in ds if gate.certify(q0, dq0, 0.0, _cube(hand + tangent * d)))
     assert not gate.certify(q0, fast, 0.0, _cube(hand + tangent * (d_rest + 0.5 * allowance)))

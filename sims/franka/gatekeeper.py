@@ -17,10 +17,13 @@ the effort limits at its start is not certified.
 Certificate, for ``horizon`` seconds ahead: every guarded body's oriented box (the controller's geometry,
 :mod:`sims.franka.bodies`) keeps ``margin`` from every obstacle's predicted box, at samples ``sample_dt``
 apart while braking (until e^{−k s} < 1 %) and ``hold_dt`` apart while holding, with the inter-sample
-allowance L·Δ/2, L a bound on how fast a body–obstacle distance can shrink: REACH · Σ|q̇_i(s)| for the arm
-(every body point lies within REACH of every joint axis) plus the obstacle's speed. The residual motion after
-the braking samples (≤ REACH · Σ|q̇_0,i| e^{−k s_b}/k) is added to the hold phase's margin. Distances: the
-bounding spheres first, coal's exact box–box distance where they do not suffice.
+allowance L·Δ/2, L a bound on how fast a body–obstacle distance can shrink: the body's speed bound plus the
+obstacle's speed. A point p of body b moves at |ṗ| ≤ Σ_i |q̇_i| |p − o_i| over the joints i that carry it
+(o_i on joint i's axis), and |p − o_i| ≤ D_bi + r_b, D_bi the sum of the rigid offsets along the chain from
+joint i to the box centre and r_b the box's bounding radius: a configuration-free bound, with
+|q̇_i(s)| = |q̇_0,i| e^{−k s} taken at each interval's start. The residual motion after the braking samples
+(≤ Σ_i (D_bi + r_b) |q̇_0,i| e^{−k s_b}/k) is added to the hold phase's margin. Distances: the bounding
+spheres first, coal's exact box–box distance where they do not suffice.
 
 Prediction: each obstacle keeps its current speed and turn rate about W z (:mod:`sims.franka.motion`'s
 motion from its current position, velocity and ω = (v × a)_z / |v_xy|²), exact for the suite's static,
@@ -47,9 +50,6 @@ STATUS_BACKUP = "backup"
 STATUS_PLAN = "plan"
 STATUS_UNCERTIFIED = "uncertified"
 GUARD_STATUSES = (STATUS_QP, STATUS_BACKUP, STATUS_PLAN, STATUS_UNCERTIFIED)
-#: A bound [m] on the distance of any guarded body point from any joint axis of the Panda (the sum of its
-#: link offsets, 1.18 m to the flange, plus hand, fingers and the carried block).
-REACH = 1.6
 _EYE = np.eye(3)
 
 
@@ -120,10 +120,27 @@ class ArmGatekeeper:
         self._rigid = [i for i, b in enumerate(self.arm.bodies) if b.ee_pos is not None]
         self._ee_offsets = np.array([self.arm.bodies[i].ee_pos for i in self._rigid]).reshape(-1, 3)
         self._frames = [(i, b.frame) for i, b in enumerate(self.arm.bodies) if b.ee_pos is None]
+        self._lever = self._levers()
         s_b = math.log(100.0) / self.gain  # braking samples until e^{-k s} < 1 %
         self._s_brake = np.arange(0.0, s_b + 0.5 * self.sample_dt, self.sample_dt)
         self._s_hold = np.arange(self._s_brake[-1], self.horizon + 0.5 * self.hold_dt, self.hold_dt)
         self.committed = False
+
+    def _levers(self) -> Array:
+        """(n, 7) D_bi + r_b [m] for the joints i that carry body b, 0 for the others (module docstring)."""
+        model = self._model
+        hops = [float(np.linalg.norm(model.jointPlacements[j].translation)) for j in range(model.njoints)]
+        ee = model.frames[self._ee]
+        out = np.zeros((len(self.arm.bodies), model.nv))
+        for b_i, b in enumerate(self.arm.bodies):
+            if b.ee_pos is not None:
+                parent, centre = ee.parentJoint, float(np.linalg.norm(ee.placement.act(b.ee_pos)))
+            else:
+                f = model.frames[b.frame]
+                parent, centre = f.parentJoint, float(np.linalg.norm(f.placement.translation))
+            for i in range(1, parent + 1):  # a serial chain: joints 1 … parent carry the body
+                out[b_i, i - 1] = sum(hops[i + 1:parent + 1]) + centre + b.radius
+        return out
 
     # --- kinematics of a pose -----------------------------------------------------------------------------
     def _poses(self, q: Array) -> tuple[Array, Array]:
@@ -173,10 +190,10 @@ class ArmGatekeeper:
         return out
 
     def _clear(self, qs: Array, centres: Array, obs: Array, need: Array) -> bool:
-        """Every body at every sample ``need`` (S, k) clear of every obstacle (spheres, then coal)."""
+        """Every body at every sample ``need`` (S, n, k) clear of every obstacle (spheres, then coal)."""
         gap = (np.linalg.norm(centres[:, :, None, :] - obs[:, None, :, :], axis=-1)
                - self._radius[None, :, None] - self._obs_radius[None, None, :])
-        close = np.argwhere(gap < need[:, None, :])
+        close = np.argwhere(gap < need)
         if close.size == 0:
             return True
         rot: dict[int, tuple[Array, Array]] = {}
@@ -190,7 +207,7 @@ class ArmGatekeeper:
                     rot[si] = self._poses(qs[si])
                 pos, axes = rot[si]
                 d = memo[key] = self._pairs[i][j].signed_distance(pos[i], axes[i], c, _EYE)
-            if d < need[si, j]:
+            if d < need[si, i, j]:
                 return False
         return True
 
@@ -198,20 +215,21 @@ class ArmGatekeeper:
         """Whether braking from (q0, q̇0), ``ahead`` seconds after the obstacles' states were read, then
         holding, keeps every body ``margin`` clear for ``horizon`` seconds (module docstring)."""
         k = self.gain
-        speed0 = REACH * float(np.abs(dq0).sum())
+        speed0 = self._lever @ np.abs(dq0)  # (n,) each body's speed bound at s = 0
         v_obs = np.array([float(np.linalg.norm(o.state.velocity)) for o in obstacles])
         s_b = self._s_brake
         decay = np.exp(-k * s_b)
         qs = q0[None, :] + ((1.0 - decay) / k)[:, None] * dq0[None, :]  # q(s) in closed form
-        prev = speed0 * np.concatenate(([1.0], decay[:-1]))  # the speed bound over the interval before s_i
-        need = self.margin + 0.5 * self.sample_dt * (prev[:, None] + v_obs[None, :])
+        prev = np.concatenate(([1.0], decay[:-1]))[:, None] * speed0[None, :]  # over the interval before s_i
+        need = self.margin + 0.5 * self.sample_dt * (prev[:, :, None] + v_obs[None, None, :])
         if not self._clear(qs, self._centres(qs), self._predict(obstacles, ahead + s_b), need):
             return False
-        residual = speed0 * float(decay[-1]) / k  # the motion left after the last braking sample
+        residual = speed0 * float(decay[-1]) / k  # (n,) the motion left after the last braking sample
         q_stop = (q0 + dq0 / k)[None, :]
         s_h = self._s_hold
         n_h = s_h.size
-        need_h = np.broadcast_to(self.margin + residual + 0.5 * self.hold_dt * v_obs, (n_h, len(obstacles)))
+        need_h = np.broadcast_to(self.margin + residual[:, None] + 0.5 * self.hold_dt * v_obs[None, :],
+                                 (n_h, len(self.arm.bodies), len(obstacles)))
         held = np.broadcast_to(self._centres(q_stop), (n_h, len(self.arm.bodies), 3))
         obs_h = self._predict(obstacles, ahead + s_h)
         return self._clear(np.broadcast_to(q_stop, (n_h, 7)), held, obs_h, need_h)
