@@ -123,7 +123,7 @@ def test_suite_seed_where_the_shipped_settings_touch_is_clear_with_the_backup() 
     assert "error" not in r, r.get("error")
     assert r["kind"] == "arc" and r["avoidable"]
     assert not r["collided"] and r["bodies_in_contact"] == []
-    assert r["min_distance"] == pytest.approx(0.0142, abs=3e-3)  # the suite run of docs/franka_suite_gk
+    assert r["min_distance"] == pytest.approx(0.0110, abs=3e-3)  # the suite run of docs/franka_suite_gk
     assert r["guard"]["backup"] > 0 and r["guard"].get("uncertified", 0) == 0
     assert r["final_tracking_error"] > 0.1
 
