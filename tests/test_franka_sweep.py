@@ -19,7 +19,7 @@ RECORD_KEYS = {
     "body_min_distance", "min_h_imposed", "negative_activations", "negative_h_active_steps",
     "cbf_imposed_steps", "cbf_violations", "cbf_min_realized", "relaxed_steps", "qp_failures",
     "final_tracking_error", "tracking_rms", "step_p50_us", "wall_time_s",
-    "use_cbf", "saturated_steps", "step_p99_us",  # the shared run record (sims.franka.metrics.run_record)
+    "use_cbf", "saturated_steps", "step_p99_us", "guard",  # the shared run record (metrics.run_record)
 }
 
 
@@ -53,6 +53,7 @@ def test_tiny_sweep_writes_its_outputs(tmp_path: Path) -> None:
         assert set(r) == RECORD_KEYS
         assert r["duration"] == 0.2 and r["h_margin"] == shipped["h_margin"]
         assert r["hull_tol"] == shipped["hull_tol"]
+        assert r["guard"] == {"off": 200}  # no backup in the sweep: 0.2 s at 1 kHz
         assert set(r["body_min_distance"]) >= {"block", "panda_hand"}
         assert r["min_distance"] == min(r["body_min_distance"].values())
         assert r["collided"] == (r["min_distance"] <= 0.0)
