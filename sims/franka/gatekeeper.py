@@ -27,7 +27,8 @@ spheres first, coal's exact box–box distance where they do not suffice.
 
 Prediction: each obstacle keeps its current speed and turn rate about W z (:mod:`sims.franka.motion`'s
 motion from its current position, velocity and ω = (v × a)_z / |v_xy|²), exact for the suite's static,
-moving and arc motions; the controller never reads the scripted future. Units: m, s, rad, N m; frame W.
+moving and arc motions; the controller never reads the scripted future. The backup reads the true current
+state (the velocity noise of issue 11 perturbs the barriers only). Units: m, s, rad, N m; frame W.
 """
 
 from __future__ import annotations
