@@ -120,6 +120,8 @@ def test_kernel_typed_errors(certifier: UnicycleBackupCertifier) -> None:
     with pytest.raises(InvalidParameterError):
         certifier.certify(s, u, order, 1, np.zeros((9, 6)), np.ones((9, 2)))  # more than K_MAX
     with pytest.raises(InvalidParameterError):
+        certifier.certify(s[:3], u, order, 1, one, half)
+    with pytest.raises(InvalidParameterError):
         certifier.certify(s, u, order[:-1], 1, one, half)
     with pytest.raises(InvalidParameterError):
         certifier.certify(s, u, (99, *order[1:]), 1, one, half)  # caught by C

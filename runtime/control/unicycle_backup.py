@@ -119,6 +119,9 @@ class UnicycleBackupCertifier:
         """
         obs = np.asarray(obstacles, dtype=float)
         hv = np.asarray(halves, dtype=float)
+        if np.shape(s) != (4,) or np.shape(u_qp) != (2,):
+            raise InvalidParameterError("s must be the state (x, y, θ, v) and u_qp a 2-vector",
+                                        s=np.shape(s), u_qp=np.shape(u_qp))
         k = obs.shape[0] if obs.ndim == 2 else -1
         if not (1 <= k <= K_MAX and obs.shape == (k, 6) and hv.shape == (k, 2)):
             raise InvalidParameterError(f"obstacles must be (k, 6) and halves (k, 2) with 1 <= k <= {K_MAX}",

@@ -215,6 +215,9 @@ class ArmGatekeeper:
     def certify(self, q0: Array, dq0: Array, ahead: float, obstacles: list[Predicted]) -> bool:
         """Whether braking from (q0, q̇0), ``ahead`` seconds after the obstacles' states were read, then
         holding, keeps every body ``margin`` clear for ``horizon`` seconds (module docstring)."""
+        if len(obstacles) != self._obs_radius.size:
+            raise InvalidParameterError("one Predicted per obstacle of obstacle_sizes",
+                                        obstacles=len(obstacles), expected=self._obs_radius.size)
         k = self.gain
         speed0 = self._lever @ np.abs(dq0)  # (n,) each body's speed bound at s = 0
         v_obs = np.array([float(np.linalg.norm(o.state.velocity)) for o in obstacles])
