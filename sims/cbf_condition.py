@@ -68,7 +68,7 @@ class CbfSteps:
 
 
 def cbf_steps(h: Any, active: Any, lf: Any, lg: Any, u: Any, status: Sequence[str], *, dt: float,
-              gamma: float) -> CbfSteps:
+              gamma: float, overridden: Any = None) -> CbfSteps:
     """The per-step arrays behind :func:`cbf_condition` (same arguments; no ``use_cbf``)."""
     h, active, lf, lg, u = _per_obstacle(h, active, lf, lg, u)
     n = h.shape[0]
@@ -76,6 +76,12 @@ def cbf_steps(h: Any, active: Any, lf: Any, lg: Any, u: Any, status: Sequence[st
         raise InvalidParameterError("cbf_condition needs one status per step", status=len(status), steps=n)
     h0, h1 = h[:-1], h[1:]
     imposed = active[:-1] & np.isfinite(h0) & np.isfinite(h1)
+    if overridden is not None:  # u was not applied there: the QP's model says nothing about the motion
+        skip = np.asarray(overridden, dtype=bool)
+        if skip.shape != (n,):
+            raise InvalidParameterError("cbf_condition needs one overridden flag per step", steps=n,
+                                        overridden=skip.shape)
+        imposed = imposed & ~skip[:-1, None]
     with np.errstate(invalid="ignore"):  # h = +inf below the speed floor: such steps are not imposed
         realized = (h1 - h0) / dt + gamma * h0
         predicted = lf[:-1] + np.einsum("ikm,im->ik", lg[:-1], u[:-1]) + gamma * h0
@@ -86,7 +92,7 @@ def cbf_steps(h: Any, active: Any, lf: Any, lg: Any, u: Any, status: Sequence[st
 
 
 def cbf_condition(h: Any, active: Any, lf: Any, lg: Any, u: Any, status: Sequence[str], *, dt: float,
-                  gamma: float, use_cbf: bool = True) -> dict[str, Any]:
+                  gamma: float, use_cbf: bool = True, overridden: Any = None) -> dict[str, Any]:
     """Realized versus predicted CBF condition over the imposed steps (module docstring).
 
     Parameters
@@ -103,6 +109,9 @@ def cbf_condition(h: Any, active: Any, lf: Any, lg: Any, u: Any, status: Sequenc
         Step [s] and the linear class-K gain γ [1/s].
     use_cbf : bool
         A run without the CBF imposes nothing (all counts 0, minima None).
+    overridden : (n,) bool array, optional
+        Steps where a filter after the QP (a certified backup) applied another input than ``u``: not
+        counted as imposed (the QP's prediction was not acted on).
 
     Returns
     -------
@@ -110,7 +119,7 @@ def cbf_condition(h: Any, active: Any, lf: Any, lg: Any, u: Any, status: Sequenc
         ``imposed_steps``, ``violations`` (+ ``_qp_satisfied`` / ``_qp_failing``), ``min_realized``,
         ``min_predicted``, ``model_shortfalls``, ``min_model_gap`` (realized − predicted) [1/s].
     """
-    c = cbf_steps(h, active, lf, lg, u, status, dt=dt, gamma=gamma)
+    c = cbf_steps(h, active, lf, lg, u, status, dt=dt, gamma=gamma, overridden=overridden)
     if len(status) < 2 or not use_cbf or not c.imposed.any():
         return dict(EMPTY)
     imposed, viol, failing = c.imposed, c.violation, c.failing[:, None]

@@ -34,12 +34,12 @@ _LINTHRESH = VIOLATION_TOL  # symlog: linear within ±1e-3 /s, the violation thr
 
 def figure_cbf_condition(h: Any, active: Any, lf: Any, lg: Any, u: Any, status: Sequence[str],
                          path: Path, *, dt: float, gamma: float, labels: Sequence[str] | None = None,
-                         title: str = "CBF condition") -> Path:
+                         title: str = "CBF condition", overridden: Any = None) -> Path:
     """Write the two-panel figure of the module docstring to ``path`` and return it.
 
     Parameters
     ----------
-    h, active, lf, lg, u, status, dt, gamma
+    h, active, lf, lg, u, status, dt, gamma, overridden
         As :func:`sims.cbf_condition.cbf_condition` (h, active, lf (n[, k]); lg (n[, k], m); u (n, m)).
     path : Path
         PNG file to write.
@@ -53,7 +53,7 @@ def figure_cbf_condition(h: Any, active: Any, lf: Any, lg: Any, u: Any, status: 
     title : str
         First part of the figure title; the counts follow it.
     """
-    c = cbf_steps(h, active, lf, lg, u, status, dt=dt, gamma=gamma)
+    c = cbf_steps(h, active, lf, lg, u, status, dt=dt, gamma=gamma, overridden=overridden)
     k = c.imposed.shape[1]
     names = list(labels) if labels is not None else [str(j) for j in range(k)]
     if len(names) != k:

@@ -74,3 +74,16 @@ def test_mismatched_shapes_raise(bad: str) -> None:
     args[bad] = {"lg": [[1.0, 0.0]] * 3, "u": [[0.0, 0.0, 0.0]] * 4, "status": STATUS[:3]}[bad]
     with pytest.raises(InvalidParameterError, match="cbf_condition"):
         cbf_condition(H, ACTIVE, LF, args["lg"], args["u"], args["status"], dt=0.1, gamma=0.5)
+
+
+def test_steps_a_backup_overrode_are_not_judged() -> None:
+    """A step whose logged input was replaced by a filter after the QP drops out of the imposed steps."""
+    full = cbf_condition(H, ACTIVE, LF, LG, U, STATUS, dt=0.1, gamma=0.5)
+    skip = [False] * len(STATUS)
+    skip[0] = True
+    part = cbf_condition(H, ACTIVE, LF, LG, U, STATUS, dt=0.1, gamma=0.5, overridden=skip)
+    assert part["imposed_steps"] == full["imposed_steps"] - 1
+    none = [False] * len(STATUS)
+    assert cbf_condition(H, ACTIVE, LF, LG, U, STATUS, dt=0.1, gamma=0.5, overridden=none) == full
+    with pytest.raises(InvalidParameterError, match="overridden"):
+        cbf_condition(H, ACTIVE, LF, LG, U, STATUS, dt=0.1, gamma=0.5, overridden=[True])

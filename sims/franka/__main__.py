@@ -55,7 +55,8 @@ def main(argv: list[str] | None = None) -> int:
 
         written.append(figure_cbf_condition(
             res.h, res.active, res.lf, res.lg, res.wrench, res.status, out / "cbf_condition.png", dt=sc.dt,
-            gamma=sc.qp.gamma, labels=list(res.pairs), title="Simulation 2"))
+            gamma=sc.qp.gamma, labels=list(res.pairs), title="Simulation 2",
+            overridden=res.overridden))
     if args.gif:
         from sims.franka.animation import animation_gif
 

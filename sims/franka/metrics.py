@@ -145,8 +145,10 @@ def compute_metrics(sc: Scenario, r: SimResult, scenario_path: str = "") -> dict
         "statuses": statuses,
         "guard": {g: r.guard.count(g) for g in sorted(set(r.guard))},
         "max_violation": float(r.violation.max(initial=0.0)),
+        # r.wrench is the QP's F*; where the backup braked instead, it was not applied
         "cbf_condition": cbf_condition(r.h, r.active, r.lf, r.lg, r.wrench, r.status, dt=sc.dt,
-                                       gamma=sc.qp.gamma, use_cbf=r.use_cbf),
+                                       gamma=sc.qp.gamma, use_cbf=r.use_cbf,
+                                       overridden=r.overridden),
         "osqp_iterations": {"total": int(r.iterations.sum()), "max": int(r.iterations.max(initial=0))},
         "max_torque_ratio": float(ratio.max()),
         "saturated_steps": int(r.saturated.sum()),

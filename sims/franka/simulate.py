@@ -99,6 +99,11 @@ class SimResult:
     wall_time: float
     referee_time: float
 
+    @property
+    def overridden(self) -> Array:
+        """(n,) the backup applied its braking torque instead of the QP's τ* (``guard`` not qp / off)."""
+        return np.array([g not in ("qp", "off") for g in self.guard], dtype=bool)
+
 
 def simulate(sc: Scenario, *, use_cbf: bool = True, model: FrankaModel | None = None,
              reference: JointReference | None = None,
