@@ -5,7 +5,6 @@ section."""
 from __future__ import annotations
 
 import dataclasses
-import math
 from typing import Any
 
 import numpy as np
@@ -15,8 +14,8 @@ from runtime.errors import InvalidParameterError
 from runtime.robots.franka import FrankaModel
 from sims.config import ScenarioError, build, merge, read_scenario
 from sims.franka.bodies import ArmBodies
-from sims.franka.gatekeeper import ArmGatekeeper, Predicted, turn_rate
-from sims.franka.motion import obstacle_state
+from sims.franka.gatekeeper import ArmGatekeeper, turn_rate
+from sims.franka.motion import ObstacleState, obstacle_state
 from sims.franka.scenario import DEFAULT_SCENARIO, Scenario, load_scenario
 from sims.franka.world import PandaPlant
 
@@ -38,9 +37,8 @@ def _gate(setup: dict[str, Any], **kw: Any) -> ArmGatekeeper:
     return ArmGatekeeper(setup["arm"], np.full((1, 3), EDGE), setup["limit"], setup["sc"].dt, **kw)
 
 
-def _cube(p: Any, v: Any = (0.0, 0.0, 0.0), omega: float = 0.0, t: float = 0.0) -> list[Predicted]:
-    st = obstacle_state(np.asarray(p, float), np.asarray(v, float), omega, t)
-    return [Predicted(np.full(3, EDGE), 0.5 * math.sqrt(3) * EDGE, st)]
+def _cube(p: Any, v: Any = (0.0, 0.0, 0.0), omega: float = 0.0, t: float = 0.0) -> list[ObstacleState]:
+    return [obstacle_state(np.asarray(p, float), np.asarray(v, float), omega, t)]
 
 
 @pytest.mark.parametrize(("v", "omega"), [((0, 0, 0), 0.0), ((0.05, -0.03, 0.01), 0.0),
@@ -50,7 +48,7 @@ def test_prediction_is_the_scripted_motion(setup: dict[str, Any], v: Any, omega:
     gate = _gate(setup)
     p0 = np.array([0.3, 0.2, 0.5])
     now = _cube(p0, v, omega, 0.7)
-    assert turn_rate(now[0].state) == pytest.approx(omega if any(v[:2]) else 0.0, abs=1e-12)
+    assert turn_rate(now[0]) == pytest.approx(omega if any(v[:2]) else 0.0, abs=1e-12)
     s = np.linspace(0.0, 4.0, 41)
     got = gate._predict(now, s)[:, 0]
     truth = np.array([obstacle_state(p0, np.asarray(v, float), omega, 0.7 + x).position for x in s])

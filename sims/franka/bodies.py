@@ -121,6 +121,9 @@ class ArmBodies:
                                                     pin.FrameType.OP_FRAME))
                 self.bodies.append(GuardedBody(name, shape, box.size, box.radius, None, None, new))
         self.data = self.model.createData()
+        self._ee = ee
+        self._rigid = [i for i, b in enumerate(self.bodies) if b.ee_pos is not None]
+        self._ee_offsets = np.array([self.bodies[i].ee_pos for i in self._rigid]).reshape(-1, 3)
         self._zero = np.zeros(self.model.nv)
         self._need_pin = any(b.frame is not None for b in self.bodies)
 
@@ -139,6 +142,27 @@ class ArmBodies:
             else:
                 out[i] = self.data.oMf[b.frame].translation
         return out
+
+    def box_poses(self, q: Array, data: object, axes: bool = True) -> tuple[Array, Array | None]:
+        """(n, 3) box centroids and, with ``axes``, (n, 3, 3) box axes of every body at q, in W, by
+        Pinocchio forward kinematics alone (no generated terms) into ``data`` (a ``model.createData()``)."""
+        pin = self._pin
+        pin.framesForwardKinematics(self.model, data, q)
+        e = data.oMf[self._ee]  # type: ignore[attr-defined]
+        re, pe = np.asarray(e.rotation), np.asarray(e.translation)
+        pos = np.empty((len(self.bodies), 3))
+        pos[self._rigid] = pe + self._ee_offsets @ re.T
+        rot = np.empty((len(self.bodies), 3, 3)) if axes else None
+        for i, b in enumerate(self.bodies):
+            if b.ee_pos is not None and b.ee_rot is not None:
+                if rot is not None:
+                    rot[i] = re @ b.ee_rot
+            else:
+                m = data.oMf[b.frame]  # type: ignore[attr-defined]
+                pos[i] = m.translation
+                if rot is not None:
+                    rot[i] = m.rotation
+        return pos, rot
 
     def kinematics(self, terms: FrankaTerms, q: Array, dq: Array, which: list[int]) -> list[BodyKinematics]:
         """:class:`BodyKinematics` of the bodies ``which`` (indices) at (q, q̇)."""

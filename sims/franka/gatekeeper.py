@@ -35,12 +35,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import cast
 
 import numpy as np
 
 from runtime.barriers.barrier import Array
 from runtime.errors import InvalidParameterError
 from runtime.geometry.distance3d import PairDistance
+from runtime.geometry.polytope import ConvexPolytope
 from runtime.robots.franka import FrankaTerms
 from runtime.robots.urdf import EE_FRAME
 from sims.franka.bodies import ArmBodies
@@ -52,15 +54,6 @@ STATUS_PLAN = "plan"
 STATUS_UNCERTIFIED = "uncertified"
 GUARD_STATUSES = (STATUS_QP, STATUS_BACKUP, STATUS_PLAN, STATUS_UNCERTIFIED)
 _EYE = np.eye(3)
-
-
-@dataclass(frozen=True)
-class Predicted:
-    """An obstacle's box for the certificate: its sides [m], bounding radius [m] and current state."""
-
-    size: Array
-    radius: float
-    state: ObstacleState
 
 
 def turn_rate(state: ObstacleState) -> float:
@@ -104,23 +97,14 @@ class ArmGatekeeper:
                 raise InvalidParameterError(f"{name} must be positive and finite", **{name: v})
         if not (self.margin >= 0 and math.isfinite(self.margin)):
             raise InvalidParameterError("margin must be a finite clearance >= 0 [m]", margin=self.margin)
-        import pinocchio as pin
-
-        self._pin = pin
         self._model = self.arm.model
         self._data = self._model.createData()
         self._ee = self._model.getFrameId(EE_FRAME)
         sizes = np.asarray(self.obstacle_sizes, dtype=float).reshape(-1, 3)
-        self._obs_size = sizes
         self._obs_radius = 0.5 * np.linalg.norm(sizes, axis=1)
-        from runtime.geometry.polytope import ConvexPolytope
-
         shapes = [ConvexPolytope.box(*s) for s in sizes]
         self._pairs = [[PairDistance(b.shape, o) for o in shapes] for b in self.arm.bodies]
         self._radius = np.array([b.radius for b in self.arm.bodies])
-        self._rigid = [i for i, b in enumerate(self.arm.bodies) if b.ee_pos is not None]
-        self._ee_offsets = np.array([self.arm.bodies[i].ee_pos for i in self._rigid]).reshape(-1, 3)
-        self._frames = [(i, b.frame) for i, b in enumerate(self.arm.bodies) if b.ee_pos is None]
         self._lever = self._levers()
         s_b = math.log(100.0) / self.gain  # braking samples until e^{-k s} < 1 %
         self._s_brake = np.arange(0.0, s_b + 0.5 * self.sample_dt, self.sample_dt)
@@ -146,40 +130,20 @@ class ArmGatekeeper:
     # --- kinematics of a pose -----------------------------------------------------------------------------
     def _poses(self, q: Array) -> tuple[Array, Array]:
         """(n, 3) box centres and (n, 3, 3) box axes of every guarded body at q, in W."""
-        pin = self._pin
-        pin.framesForwardKinematics(self._model, self._data, q)
-        e = self._data.oMf[self._ee]
-        re, pe = np.asarray(e.rotation), np.asarray(e.translation)
-        n = len(self.arm.bodies)
-        pos, rot = np.empty((n, 3)), np.empty((n, 3, 3))
-        for i, b in enumerate(self.arm.bodies):
-            if b.ee_pos is not None and b.ee_rot is not None:
-                pos[i], rot[i] = pe + re @ b.ee_pos, re @ b.ee_rot
-            else:
-                m = self._data.oMf[b.frame]
-                pos[i], rot[i] = m.translation, m.rotation
-        return pos, rot
+        pos, rot = self.arm.box_poses(q, self._data)
+        return pos, cast(Array, rot)  # axes=True: never None
 
     def _centres(self, qs: Array) -> Array:
         """(S, n, 3) box centres of every guarded body at each of the S poses ``qs`` (S, 7)."""
-        pin, data = self._pin, self._data
-        out = np.empty((qs.shape[0], len(self.arm.bodies), 3))
-        rigid, frames = self._rigid, self._frames
-        for si, q in enumerate(qs):
-            pin.framesForwardKinematics(self._model, data, q)
-            e = data.oMf[self._ee]
-            out[si, rigid] = np.asarray(e.translation) + self._ee_offsets @ np.asarray(e.rotation).T
-            for i, f in frames:
-                out[si, i] = data.oMf[f].translation
-        return out
+        return np.stack([self.arm.box_poses(q, self._data, axes=False)[0] for q in qs])
 
     # --- the certificate --------------------------------------------------------------------------------
-    def _predict(self, obstacles: list[Predicted], times: Array) -> Array:
+    def _predict(self, obstacles: list[ObstacleState], times: Array) -> Array:
         """(T, k, 3) obstacle centres at ``times`` [s] after their states were read (module docstring)."""
         out = np.empty((times.size, len(obstacles), 3))
         for j, o in enumerate(obstacles):
-            p0, v0 = o.state.position, o.state.velocity
-            w = turn_rate(o.state)
+            p0, v0 = o.position, o.velocity
+            w = turn_rate(o)
             wt = w * times
             if abs(w) * float(times.max(initial=0.0)) < 1e-9:
                 si, co = times, 0.5 * w * times * times
@@ -212,15 +176,15 @@ class ArmGatekeeper:
                 return False
         return True
 
-    def certify(self, q0: Array, dq0: Array, ahead: float, obstacles: list[Predicted]) -> bool:
+    def certify(self, q0: Array, dq0: Array, ahead: float, obstacles: list[ObstacleState]) -> bool:
         """Whether braking from (q0, q̇0), ``ahead`` seconds after the obstacles' states were read, then
         holding, keeps every body ``margin`` clear for ``horizon`` seconds (module docstring)."""
         if len(obstacles) != self._obs_radius.size:
-            raise InvalidParameterError("one Predicted per obstacle of obstacle_sizes",
+            raise InvalidParameterError("one ObstacleState per obstacle of obstacle_sizes",
                                         obstacles=len(obstacles), expected=self._obs_radius.size)
         k = self.gain
         speed0 = self._lever @ np.abs(dq0)  # (n,) each body's speed bound at s = 0
-        v_obs = np.array([float(np.linalg.norm(o.state.velocity)) for o in obstacles])
+        v_obs = np.array([float(np.linalg.norm(o.velocity)) for o in obstacles])
         s_b = self._s_brake
         decay = np.exp(-k * s_b)
         qs = q0[None, :] + ((1.0 - decay) / k)[:, None] * dq0[None, :]  # q(s) in closed form
@@ -245,7 +209,7 @@ class ArmGatekeeper:
         return out
 
     def filter(self, q: Array, dq: Array, terms: FrankaTerms, tau_qp: Array,
-               obstacles: list[Predicted]) -> tuple[Array, str]:
+               obstacles: list[ObstacleState]) -> tuple[Array, str]:
         """The torque to apply at (q, q̇) with the model terms at that state, and its status."""
         lim = self.effort_limit
         tau_c = np.clip(tau_qp, -lim, lim)  # what the plant applies

@@ -140,13 +140,12 @@ def simulate(sc: Scenario, *, use_cbf: bool = True, model: FrankaModel | None = 
     guard: list[str] = []
     gate = None
     if use_cbf and sc.backup.mode == "gatekeeper":
-        from sims.franka.gatekeeper import ArmGatekeeper, Predicted
+        from sims.franka.gatekeeper import ArmGatekeeper
 
         b = sc.backup
         gate = ArmGatekeeper(ctrl.arm, np.array([o.size for o in obstacles]), plant.effort_limit, dt,
                              horizon=b.horizon, margin=b.margin, gain=b.gain, sample_dt=b.sample_dt,
                              hold_dt=b.hold_dt)
-        radii = [float(0.5 * np.linalg.norm(o.size)) for o in obstacles]
 
     def sample(k: int) -> None:
         q[k], dq[k] = plant.q, plant.dq
@@ -173,8 +172,7 @@ def simulate(sc: Scenario, *, use_cbf: bool = True, model: FrankaModel | None = 
         applied = st.tau
         if gate is not None:
             t_g = time.perf_counter()
-            now = [Predicted(np.asarray(o.size, float), r, o.state(float(t_all[k])))
-                   for o, r in zip(obstacles, radii, strict=True)]
+            now = [o.state(float(t_all[k])) for o in obstacles]
             applied, g = gate.filter(plant.q, plant.dq, st.terms, st.tau, now)
             guard.append(g)
             log["total_time"][k] += time.perf_counter() - t_g
