@@ -157,44 +157,50 @@ class Gatekeeper:
             self.plan = None
             self.counts[STATUS_QP] += 1
             return np.asarray(u_qp, dtype=float).copy(), STATUS_QP
+        order, n_quick = self._order()
         if self._native is not None:
-            return self._filter_native(self._native, s, u_qp, obstacles)
-        order = np.r_[self.preferred, np.delete(np.arange(len(self.policies)), self.preferred)]
-        quick = order[:2] if self.preferred != 0 else order[:1]
+            return self._filter_native(self._native, s, u_qp, obstacles, order, n_quick)
+        idx = np.array(order)
+        quick = idx[:n_quick]
         pred = predict(np.array([o.position for o in obstacles]), np.array([o.heading for o in obstacles]),
                        self._estimate(obstacles),
                        np.array([o.heading_rate for o in obstacles]), np.array([o.half for o in obstacles]),
                        self.checked * self.dt)
-        for first, subset in ((u_qp, quick), (u_qp, order[len(quick):]), (None, order)):
+        for first, subset in ((u_qp, quick), (u_qp, idx[n_quick:]), (None, idx)):
             found = self._certify(s, first, self.policies[subset], pred)
             if found is not None:
                 i, plan = found
-                self.preferred = int(subset[i])
-                self.plan = plan[1:]
-                status = STATUS_QP if first is not None else STATUS_BACKUP
-                self.counts[status] += 1
-                return plan[0].copy(), status
+                return self._commit(int(subset[i]), plan, first is not None)
         return self._no_certificate(s)
 
-    def _filter_native(self, native: Any, s: Array, u_qp: Array,
-                       obstacles: list[ObstacleNow]) -> tuple[Array, str]:
-        """:meth:`filter`'s three phases in one C call (``backend="native"``; the same policy order)."""
+    def _order(self) -> tuple[tuple[int, ...], int]:
+        """Policies in the order tried (the preferred one first, then the others in family order) and how
+        many phase 1 tries (the preferred one, and braking too when the preferred one is not braking)."""
         pref = self.preferred
         order = self._orders.get(pref)
-        if order is None:  # the preferred policy first, then the others in family order
+        if order is None:
             order = self._orders[pref] = (pref, *(i for i in range(len(self.policies)) if i != pref))
+        return order, 2 if pref != 0 else 1
+
+    def _commit(self, policy: int, plan: Array, after_qp: bool) -> tuple[Array, str]:
+        """Commit a certified plan (n, 2): its first input is applied now, the rest kept (step 1 or 2)."""
+        self.preferred = policy
+        self.plan = plan[1:]
+        status = STATUS_QP if after_qp else STATUS_BACKUP
+        self.counts[status] += 1
+        return plan[0].copy(), status
+
+    def _filter_native(self, native: Any, s: Array, u_qp: Array, obstacles: list[ObstacleNow],
+                       order: tuple[int, ...], n_quick: int) -> tuple[Array, str]:
+        """:meth:`filter`'s three phases in one C call (``backend="native"``; the same policy order)."""
         est = self._estimate(obstacles)
         obs = np.array([(o.position[0], o.position[1], o.heading, e[0], e[1], o.heading_rate)
                         for o, e in zip(obstacles, est, strict=True)], dtype=float)
         halves = np.array([o.half for o in obstacles], dtype=float)
-        found = native.certify(s, u_qp, order, 2 if pref != 0 else 1, obs, halves)
+        found = native.certify(s, u_qp, order, n_quick, obs, halves)
         if found is None:
             return self._no_certificate(s)
-        self.preferred = found.policy
-        self.plan = found.plan[1:]
-        status = STATUS_QP if found.phase < 3 else STATUS_BACKUP
-        self.counts[status] += 1
-        return found.plan[0].copy(), status
+        return self._commit(found.policy, found.plan, found.phase < 3)
 
     def _no_certificate(self, s: Array) -> tuple[Array, str]:
         """Steps 3–4 of the module docstring: the committed plan's next input, else the braking input."""
