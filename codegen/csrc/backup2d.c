@@ -14,22 +14,12 @@
 #define _POSIX_C_SOURCE 199309L
 #include <math.h>
 #include <string.h>
-#include <time.h>
 
+#include "clock.h"
 #include "common.h"
 
 #define BACKUP_K_MAX 8
 #define PRED 3 /* doubles per predicted sample: x, y, theta */
-
-static double now_s(void) {
-#ifdef CLOCK_MONOTONIC
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-#else
-    return 0.0;
-#endif
-}
 
 static double sign(double x) { return x > 0.0 ? 1.0 : (x < 0.0 ? -1.0 : 0.0); }
 
@@ -213,7 +203,7 @@ int DP_SYM(backup2d_call)(const DP_SYM(backup2d_args) *a) {
     if (!dp_all_finite(a->s, 4) || !dp_all_finite(a->u_qp, 2) || !dp_all_finite(a->obstacles, 6 * a->k) ||
         !dp_all_finite(a->obstacle_half, 2 * a->k))
         return DPCBF_BACKUP2D_NONFINITE;
-    double t0 = now_s();
+    double t0 = dp_now();
     Prediction p;
     predict(a, &p);
     static const int PHASES = 3;
@@ -227,11 +217,11 @@ int DP_SYM(backup2d_call)(const DP_SYM(backup2d_args) *a) {
             if (certified(a, &p, a->plan)) {
                 out->phase = (double)phase;
                 out->policy = (double)pol;
-                out->t_total = now_s() - t0;
+                out->t_total = dp_now() - t0;
                 return 0;
             }
         }
     }
-    out->t_total = now_s() - t0;
+    out->t_total = dp_now() - t0;
     return 0;
 }

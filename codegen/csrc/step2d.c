@@ -1,7 +1,7 @@
 /* The whole CBF-QP control step of a planar body among k obstacles in one call (issue 12 item 3): every
- * obstacle's 2D DP-CBF (dp2d_call: eqs. 36-38, 42) with eq. 36's trigger or the latch, the Lie derivatives (eq. 40), the normalised rows of
- * eq. 41 and the fallback chain (reference_feasible -> optimal -> relaxed -> brake) with the exact dense QP
- * of dense_qp.c. Mirrors runtime/control/native_step.py's reference, CbfQpController(qp_solver="exact"):
+ * obstacle's 2D DP-CBF (dp2d_call: eqs. 36-38, 42) with eq. 36's trigger or the latch, the Lie
+ * derivatives (eq. 40), the normalised rows of eq. 41 and the fallback chain (reference_feasible ->
+ * optimal -> relaxed -> brake) with the exact dense QP of dense_qp.c. Mirrors runtime/control/native_step.py's reference, CbfQpController(qp_solver="exact"):
  * runtime/barriers/cbf2d.py (record, speed floor, couple_heading_rate), runtime/barriers/barrier.py
  * (lie_derivatives_flat), runtime/control/problem.py (build_problem, violations, slack) and
  * runtime/control/chain.py (links), operation for operation.
@@ -14,8 +14,8 @@
 #define _POSIX_C_SOURCE 199309L
 #include <math.h>
 #include <string.h>
-#include <time.h>
 
+#include "clock.h"
 #include "common.h"
 #include "dense_qp.h"
 
@@ -25,16 +25,6 @@
 
 /* Links, as indices into runtime.control.records.STATUSES. */
 enum { LINK_REFERENCE = 0, LINK_OPTIMAL = 1, LINK_INEXACT = 2, LINK_RELAXED = 3, LINK_BRAKE = 4 };
-
-static double now(void) {
-#ifdef CLOCK_MONOTONIC
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-#else
-    return 0.0;
-#endif
-}
 
 static double dot(const double *a, const double *b, int n) {
     double s = 0.0;
@@ -273,7 +263,8 @@ static void scatter(const Row *rows, int k, int m, DP_SYM(step2d_rows) *out) {
 int DP_SYM(step2d_call)(const DP_SYM(step2d_args) *a) {
     DP_SYM(step2d_result) *out = a->out;
     int m = a->m, k = a->k;
-    if (m < 1 || m > DQP_M_MAX || k < 1 || k > K_MAX || (a->latch && !a->imposed)) return DPCBF_STEP2D_BAD_SIZE;
+    if (m < 1 || m > DQP_M_MAX || k < 1 || k > K_MAX || (a->latch && !a->imposed))
+        return DPCBF_STEP2D_BAD_SIZE;
     memset(out, 0, sizeof *out);
     out->failed = -1.0;
     const double *x = a->x, *rates = x + 2 * m + 5;
@@ -283,7 +274,7 @@ int DP_SYM(step2d_call)(const DP_SYM(step2d_args) *a) {
             out->failed = (double)j;
             return DPCBF_STEP2D_NONFINITE;
         }
-    double t0 = now();
+    double t0 = dp_now();
     Row rows[K_MAX];
     for (int j = 0; j < k; ++j) {
         int st = barrier_row(a, j, x, rows + j);
@@ -292,7 +283,7 @@ int DP_SYM(step2d_call)(const DP_SYM(step2d_args) *a) {
             return st;
         }
     }
-    double t1 = now();
+    double t1 = dp_now();
     Problem p;
     int st = build(a, rows, &p);
     if (st) return st;
@@ -307,6 +298,6 @@ int DP_SYM(step2d_call)(const DP_SYM(step2d_args) *a) {
     }
     out->link = (double)link;
     out->t_barrier = t1 - t0;
-    out->t_qp = now() - t1;
+    out->t_qp = dp_now() - t1;
     return 0;
 }
